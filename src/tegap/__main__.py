@@ -1,0 +1,3 @@
+from tegap.cli import main
+
+raise SystemExit(main())

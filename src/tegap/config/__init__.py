@@ -1,0 +1,50 @@
+"""Case files: YAML → typed, frozen dataclasses (`load_case`), the resolved dump, and the uniform test."""
+
+from tegap.config.checks import is_uniform
+from tegap.config.load import case_from_dict, dump_case, load_case, to_dict
+from tegap.config.schema import (
+    Analysis,
+    Case,
+    Density,
+    DensityLaw,
+    Drive,
+    Elasticity,
+    Gap,
+    Initial,
+    Material,
+    Meso,
+    Oscillation,
+    Output,
+    OutputTimes,
+    Perturbation,
+    Profile,
+    Relaxation,
+    Segment,
+    Time,
+)
+
+__all__ = [
+    "Analysis",
+    "Case",
+    "Density",
+    "DensityLaw",
+    "Drive",
+    "Elasticity",
+    "Gap",
+    "Initial",
+    "Material",
+    "Meso",
+    "Oscillation",
+    "Output",
+    "OutputTimes",
+    "Perturbation",
+    "Profile",
+    "Relaxation",
+    "Segment",
+    "Time",
+    "case_from_dict",
+    "dump_case",
+    "is_uniform",
+    "load_case",
+    "to_dict",
+]

@@ -1,0 +1,294 @@
+"""Cross-field rules of the case schema (which keys a law needs, exclusive options, bounds in the gap)."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from tegap.config import schema as s
+from tegap.errors import CaseError
+
+_RELAX_NEEDS = {
+    "constant": ("tau",),
+    "power": ("n", "lambda_"),
+    "hybrid": ("lambda1", "T0"),
+    "herschel_bulkley": ("lambda1", "T0", "n"),
+}
+_ELASTIC_NEEDS = {"linear": (), "quartic": ("K2",), "aging": ("Delta", "alpha", "T1")}
+_PROFILE_NEEDS = {
+    "uniform": ("value",),
+    "step": ("y0", "left", "right"),
+    "band": ("y1", "y2", "inside", "outside"),
+    "tanh": ("y0", "left", "right", "width"),
+    "table": ("y", "values"),
+}
+_YAML = {"lambda_": "lambda", "values": "value"}
+
+
+def _j(path: str, key: str) -> str:
+    return f"{path}.{key}" if path else key
+
+
+def _needs(obj: Any, kind: str, needs: dict, path: str) -> None:
+    required = needs[kind]
+    for name in required:
+        if getattr(obj, name) is None:
+            raise CaseError(
+                f"'{kind}' needs this key",
+                path=_j(path, _YAML.get(name, name)),
+                allowed=", ".join(_YAML.get(n, n) for n in required),
+            )
+    for name, default in _optional_fields(obj, needs):
+        if name not in required and getattr(obj, name) is not None and default is None:
+            raise CaseError(
+                f"not used by '{kind}'",
+                path=_j(path, _YAML.get(name, name)),
+                value=getattr(obj, name),
+                has_value=True,
+                allowed=", ".join(_YAML.get(n, n) for n in required) or "no parameters",
+            )
+
+
+def _optional_fields(obj: Any, needs: dict) -> list[tuple[str, Any]]:
+    names = {n for v in needs.values() for n in v}
+    return [(n, None) for n in sorted(names)]
+
+
+def _check_relaxation(r: s.Relaxation, path: str) -> None:
+    _needs(r, r.law, _RELAX_NEEDS, path)
+
+
+def _check_elasticity(e: s.Elasticity, path: str) -> None:
+    _needs(e, e.law, _ELASTIC_NEEDS, path)
+
+
+def _check_profile(p: s.Profile, path: str) -> None:
+    _needs(p, p.type, _PROFILE_NEEDS, path)
+    if p.type == "band" and not p.y1 < p.y2:
+        raise CaseError("band needs y1 < y2", path=_j(path, "y2"), value=p.y2, has_value=True)
+    if p.type == "table":
+        if len(p.y) != len(p.values) or len(p.y) < 2:
+            raise CaseError(
+                "table needs y and value lists of the same length (≥ 2)", path=_j(path, "value")
+            )
+        if any(b <= a for a, b in zip(p.y, p.y[1:])):
+            raise CaseError("table positions y must increase", path=_j(path, "y"), value=list(p.y),
+                            has_value=True)
+
+
+def _check_segment(g: s.Segment, path: str) -> None:
+    if (g.value is None) == (g.ramp_to is None):
+        raise CaseError(
+            "a protocol segment needs exactly one of value, ramp_to", path=path,
+            allowed="{until, value} or {until, ramp_to}",
+        )
+
+
+def _check_drive(d: s.Drive, path: str) -> None:
+    given = [k for k in ("value", "protocol", "oscillation") if getattr(d, k) is not None]
+    if len(given) != 1:
+        raise CaseError(
+            "needs exactly one of value, protocol, oscillation",
+            path=path or "drive",
+            value=given,
+            has_value=True,
+        )
+    if d.protocol is not None:
+        if not d.protocol:
+            raise CaseError("protocol must not be empty", path=_j(path, "protocol"))
+        prev = 0.0
+        for i, seg in enumerate(d.protocol):
+            if not seg.until > prev:
+                raise CaseError(
+                    "protocol times must increase (and start after t = 0)",
+                    path=f"{path}.protocol[{i}].until",
+                    value=seg.until,
+                    has_value=True,
+                    allowed=f"> {prev:g}",
+                )
+            prev = seg.until
+
+
+def _check_times(o: s.OutputTimes, path: str) -> None:
+    given = [k for k in ("every", "list", "log", "count") if getattr(o, k) is not None]
+    if len(given) != 1:
+        raise CaseError(
+            "needs exactly one of every, list, log, count", path=path, value=given, has_value=True
+        )
+    if o.list is not None:
+        if not o.list or any(b <= a for a, b in zip(o.list, o.list[1:])) or o.list[0] < 0:
+            raise CaseError(
+                "list must be non-empty, non-negative and increasing",
+                path=_j(path, "list"), value=list(o.list), has_value=True,
+            )
+
+
+def _check_decay(d: s.DecayLength, path: str) -> None:
+    if d.window is not None and not (0 <= d.window[0] < d.window[1]):
+        raise CaseError(
+            "window must be [start, end] with 0 ≤ start < end",
+            path=_j(path, "window"), value=list(d.window), has_value=True,
+        )
+
+
+def _check_density_law(d: s.DensityLaw, path: str) -> None:
+    if d.law == "table" and d.table is None:
+        raise CaseError("'table' needs values {rho2: value}", path=_j(path, "values"))
+    if d.law != "table" and d.table is not None:
+        raise CaseError(f"values are not used by '{d.law}'", path=_j(path, "values"))
+
+
+_CHECKS = {
+    s.Relaxation: _check_relaxation,
+    s.Elasticity: _check_elasticity,
+    s.Profile: _check_profile,
+    s.Segment: _check_segment,
+    s.Drive: _check_drive,
+    s.OutputTimes: _check_times,
+    s.DecayLength: _check_decay,
+    s.DensityLaw: _check_density_law,
+}
+
+
+def check(obj: Any, path: str) -> None:
+    """Per-class rules, run right after a dataclass is built."""
+    fn = _CHECKS.get(type(obj))
+    if fn is not None:
+        fn(obj, path)
+
+
+def fill_time(raw: dict) -> dict:
+    """`time.t_end` defaults to `drive.oscillation.periods`·2π/ω, or to the flow-curve dwell."""
+    drive = raw.get("drive")
+    time = raw.get("time")
+    osc = drive.get("oscillation") if isinstance(drive, dict) else None
+    if isinstance(osc, dict) and osc.get("periods") is not None:
+        if time is None:
+            time = raw["time"] = {}
+        if isinstance(time, dict) and "t_end" not in time:
+            try:
+                time["t_end"] = float(osc["periods"]) * 2 * math.pi / float(osc["omega"])
+            except (TypeError, ValueError, KeyError, ZeroDivisionError):
+                pass  # the schema reports the bad oscillation keys
+    fc = raw.get("flow_curve")
+    if isinstance(fc, dict) and (time is None or (isinstance(time, dict) and "t_end" not in time)):
+        time = raw.setdefault("time", {})
+        if isinstance(time, dict):
+            time["t_end"] = fc.get("dwell") or 1.0
+    raw.pop("tegap_version", None)
+    return raw
+
+
+def _profile_positions(p: s.Profile) -> list[tuple[str, float]]:
+    out = []
+    for key in ("y0", "y1", "y2"):
+        if getattr(p, key) is not None:
+            out.append((key, getattr(p, key)))
+    if p.y is not None:
+        out += [("y", p.y[0]), ("y", p.y[-1])]
+    return out
+
+
+def check_case(case: s.Case) -> None:
+    """Rules that involve several sections."""
+    m = case.material
+    gap = case.gap
+    L = gap.L if gap is not None else None
+    if case.solver == "gap" or gap is not None:
+        if m.rho == 0 and m.eta == 0:
+            raise CaseError(
+                "a gap run with rho = 0 (quasi-static momentum) needs eta > 0, otherwise v is "
+                "undetermined",
+                path="material.eta",
+                value=m.eta,
+                has_value=True,
+                allowed="eta > 0, or rho > 0",
+            )
+    if case.drive.control == "stress" and m.eta == 0 and m.rho == 0:
+        raise CaseError(
+            "stress control needs eta > 0 (γ̇ = (Σ − σ^e)/η)", path="material.eta",
+            value=m.eta, has_value=True, allowed="> 0",
+        )
+    profiles: list[tuple[str, s.Profile]] = []
+    if m.density is not None:
+        profiles.append(("material.density.profile", m.density.profile))
+    for name in ("eps_e", "eps_d", "T_m"):
+        val = getattr(case.initial, name)
+        if isinstance(val, s.Profile):
+            profiles.append((f"initial.{name}", val))
+    for path, prof in profiles:
+        if prof.type != "uniform" and L is None:
+            raise CaseError(
+                "a profile in y needs a gap: section (gap.L)", path=path, allowed="type: uniform"
+            )
+        if L is not None:
+            for key, y in _profile_positions(prof):
+                if not 0 <= y <= L:
+                    raise CaseError(
+                        "position outside the gap",
+                        path=f"{path}.{key}",
+                        value=y,
+                        has_value=True,
+                        allowed=f"0 ≤ y ≤ L = {L:g}",
+                    )
+    if gap is not None:
+        for i, r in enumerate(gap.refine):
+            if not 0 <= r.y <= gap.L:
+                raise CaseError(
+                    "refinement centre outside the gap", path=f"gap.refine[{i}].y",
+                    value=r.y, has_value=True, allowed=f"0 ≤ y ≤ {gap.L:g}",
+                )
+    if m.density is not None and m.density.mode == "mobile" and gap is None:
+        raise CaseError("a mobile density needs a gap: section", path="material.density.mode")
+    if case.flow_curve is not None:
+        if case.drive.control != "rate":
+            raise CaseError(
+                "a flow curve is rate controlled", path="drive.control",
+                value=case.drive.control, has_value=True, allowed="rate",
+            )
+        fc = case.flow_curve
+        if fc.rates.log is not None and fc.to is None:
+            raise CaseError("a log-spaced flow curve needs 'to'", path="flow_curve.to")
+        if fc.rates.every is not None:
+            raise CaseError("rates take list, log or count", path="flow_curve.rates.every")
+        if fc.method == "transient" and fc.dwell is None:
+            raise CaseError("a transient flow curve needs 'dwell'", path="flow_curve.dwell")
+    if case.output.times.list is not None and case.output.times.list[-1] > case.time.t_end:
+        raise CaseError(
+            "output time after time.t_end", path="output.times.list",
+            value=case.output.times.list[-1], has_value=True, allowed=f"≤ {case.time.t_end:g}",
+        )
+    if case.output.times.log is not None and case.output.times.log.from_ >= case.time.t_end:
+        raise CaseError(
+            "log output must start before time.t_end", path="output.times.log.from",
+            value=case.output.times.log.from_, has_value=True,
+        )
+    if case.solver == "uniform" and not is_uniform(case):
+        raise CaseError(
+            "solver: uniform needs a uniform case (no profiles, perturbation, density contrast, "
+            "inertia or wall conditions on T_m)",
+            path="solver", value=case.solver, has_value=True, allowed="auto | gap",
+        )
+
+
+def is_uniform(case: s.Case) -> bool:
+    """True when nothing varies in y: the ODE core can run it (MODEL.md §3)."""
+    m = case.material
+    if m.rho > 0 and case.gap is not None:
+        return False
+    if m.density is not None and (
+        m.density.mode == "mobile" or m.density.profile.type != "uniform"
+    ):
+        return False
+    if m.meso.wall_T_m.lower is not None or m.meso.wall_T_m.upper is not None:
+        return False
+    if case.initial.perturbation is not None:
+        return False
+    if any(isinstance(getattr(case.initial, k), s.Profile) and getattr(case.initial, k).type
+           != "uniform" for k in ("eps_e", "eps_d", "T_m")):
+        return False
+    if case.drive.control == "stress" and case.drive.wall_mass > 0:
+        return False
+    if case.analysis.band_width is not None or case.analysis.decay_length is not None:
+        return False
+    return case.analysis.wave is None

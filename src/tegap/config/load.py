@@ -1,0 +1,352 @@
+"""YAML → `Case`: strict, typed, with messages that name the file, the key path, the value and what is
+allowed (and the nearest key on a typo). `--set key.path=value` overrides go through the same checks."""
+
+from __future__ import annotations
+
+import dataclasses
+import types
+import typing
+from pathlib import Path
+from typing import Any, Union
+
+import yaml
+
+from tegap.config import checks
+from tegap.config.schema import YAML_NAMES, Case, DensityLaw, Profile, Sweep, is_finite_number
+from tegap.errors import CaseError, nearest
+
+_HINTS: dict[type, dict[str, Any]] = {}
+
+
+def _hints(cls: type) -> dict[str, Any]:
+    if cls not in _HINTS:
+        _HINTS[cls] = typing.get_type_hints(cls)
+    return _HINTS[cls]
+
+
+def yaml_name(cls: type, name: str) -> str:
+    return YAML_NAMES.get((cls, name), name)
+
+
+def _join(path: str, key: str) -> str:
+    return f"{path}.{key}" if path else str(key)
+
+
+def _describe(tp: Any) -> str:
+    origin = typing.get_origin(tp)
+    if origin in (Union, types.UnionType):
+        return " or ".join(_describe(a) for a in typing.get_args(tp) if a is not type(None))
+    if origin is tuple:
+        return "a list"
+    if dataclasses.is_dataclass(tp):
+        return "a mapping"
+    return {float: "a finite number", int: "an integer", bool: "true or false", str: "a string"}.get(
+        tp, str(tp)
+    )
+
+
+def _range_text(meta: typing.Mapping[str, Any]) -> str | None:
+    parts = []
+    for key, sym in (("gt", ">"), ("ge", "≥"), ("lt", "<"), ("le", "≤")):
+        if meta.get(key) is not None:
+            parts.append(f"{sym} {meta[key]:g}")
+    return "a finite number " + " and ".join(parts) if parts else None
+
+
+def _number(value: Any, path: str, meta: typing.Mapping[str, Any], integer: bool = False) -> Any:
+    if isinstance(value, str):  # YAML 1.1 reads "1e-6" as a string: accept numeric strings
+        try:
+            value = float(value)
+        except ValueError:
+            pass
+    kind = "an integer" if integer else "a finite number"
+    if not is_finite_number(value):
+        raise CaseError(
+            f"must be {kind}", path=path, value=value, has_value=True, allowed=_range_text(meta)
+        )
+    if integer:
+        if float(value) != int(value):
+            raise CaseError("must be an integer", path=path, value=value, has_value=True)
+        value = int(value)
+    else:
+        value = float(value)
+    for key, ok in (
+        ("gt", lambda b: value > b),
+        ("ge", lambda b: value >= b),
+        ("lt", lambda b: value < b),
+        ("le", lambda b: value <= b),
+    ):
+        bound = meta.get(key)
+        if bound is not None and not ok(bound):
+            raise CaseError(
+                "out of range", path=path, value=value, has_value=True, allowed=_range_text(meta)
+            )
+    return value
+
+
+def convert(tp: Any, value: Any, path: str, meta: typing.Mapping[str, Any] | None = None) -> Any:
+    """Convert a raw YAML value to the annotated type `tp`, checking range/choices in `meta`."""
+    meta = meta or {}
+    origin = typing.get_origin(tp)
+    if origin in (Union, types.UnionType):
+        args = [a for a in typing.get_args(tp) if a is not type(None)]
+        if value is None:
+            if type(None) in typing.get_args(tp):
+                return None
+            raise CaseError("must not be empty", path=path, allowed=_describe(tp))
+        if len(args) == 1:
+            return convert(args[0], value, path, meta)
+        # float | Profile: a number or a mapping
+        if isinstance(value, dict):
+            dc = [a for a in args if dataclasses.is_dataclass(a)]
+            return build(dc[0], value, path)
+        return convert(float, value, path, meta)
+    if tp is float:
+        return _number(value, path, meta)
+    if tp is int:
+        return _number(value, path, meta, integer=True)
+    if tp is bool:
+        if not isinstance(value, bool):
+            raise CaseError("must be true or false", path=path, value=value, has_value=True)
+        return value
+    if tp is str:
+        if not isinstance(value, str):
+            raise CaseError("must be a string", path=path, value=value, has_value=True)
+        choices = meta.get("choices")
+        if choices and value not in choices:
+            raise CaseError(
+                "unknown choice",
+                path=path,
+                value=value,
+                has_value=True,
+                allowed=" | ".join(choices),
+                suggestion=nearest(value, choices),
+            )
+        return value
+    if origin is tuple:
+        args = typing.get_args(tp)
+        if not isinstance(value, (list, tuple)):
+            raise CaseError("must be a list", path=path, value=value, has_value=True)
+        if len(args) == 2 and args[1] is Ellipsis:
+            return tuple(convert(args[0], v, f"{path}[{i}]", meta) for i, v in enumerate(value))
+        if len(value) != len(args):
+            raise CaseError(
+                f"must be a list of {len(args)} items", path=path, value=value, has_value=True
+            )
+        return tuple(convert(a, v, f"{path}[{i}]", meta) for i, (a, v) in enumerate(zip(args, value)))
+    if dataclasses.is_dataclass(tp):
+        return build(tp, value, path)
+    if tp is Any:
+        return value
+    raise TypeError(f"unsupported annotation {tp!r} at {path}")  # a schema bug, not user input
+
+
+def _preprocess(cls: type, raw: dict, path: str) -> dict:
+    raw = dict(raw)
+    if cls is Profile and raw.get("type") == "table" and isinstance(raw.get("value"), list):
+        raw["values"] = raw.pop("value")
+    return raw
+
+
+def _build_density_table(value: Any, path: str) -> tuple[tuple[float, float], ...]:
+    if not isinstance(value, dict) or not value:
+        raise CaseError(
+            "must be a mapping {rho2: value}", path=path, value=value, has_value=True
+        )
+    pairs = []
+    for k, v in value.items():
+        rho = _number(k, f"{path}.{k}", {})
+        pairs.append((rho, _number(v, f"{path}.{k}", {"gt": 0})))
+    return tuple(sorted(pairs))
+
+
+def _build_sweep(raw: Any, path: str) -> Sweep:
+    if not isinstance(raw, dict) or not raw:
+        raise CaseError(
+            "must be a mapping {key.path: [values...]}", path=path, value=raw, has_value=True
+        )
+    raw = dict(raw)
+    zipped = raw.pop("zip", False)
+    if not isinstance(zipped, bool):
+        raise CaseError("must be true or false", path=_join(path, "zip"), value=zipped, has_value=True)
+    params = []
+    for key, values in raw.items():
+        if not isinstance(values, list) or not values:
+            raise CaseError(
+                "must be a non-empty list of values", path=_join(path, str(key)), value=values,
+                has_value=True,
+            )
+        params.append((str(key), tuple(values)))
+    if zipped and len({len(v) for _, v in params}) > 1:
+        raise CaseError("zip needs lists of equal length", path=path)
+    return Sweep(params=tuple(params), zip=zipped)
+
+
+def build(cls: type, raw: Any, path: str = "") -> Any:
+    """Build dataclass `cls` from a raw mapping; unknown keys, missing keys and bad values raise."""
+    if cls is Sweep:
+        return _build_sweep(raw, path)
+    if not isinstance(raw, dict):
+        raise CaseError("must be a mapping", path=path or "<top level>", value=raw, has_value=True)
+    raw = _preprocess(cls, raw, path)
+    hints = _hints(cls)
+    fields = {f.name: f for f in dataclasses.fields(cls) if f.name != "source"}
+    by_yaml = {yaml_name(cls, n): n for n in fields}
+    kwargs: dict[str, Any] = {}
+    for key, value in raw.items():
+        key = str(key)
+        sub = _join(path, key)
+        if key not in by_yaml:
+            raise CaseError(
+                "unknown key",
+                path=sub,
+                allowed=", ".join(sorted(by_yaml)),
+                suggestion=nearest(key, by_yaml),
+            )
+        name = by_yaml[key]
+        if cls is DensityLaw and name == "table":
+            kwargs[name] = _build_density_table(value, sub)
+            continue
+        kwargs[name] = convert(hints[name], value, sub, fields[name].metadata)
+    for name, f in fields.items():
+        required = f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING
+        if required and name not in kwargs:
+            raise CaseError(
+                "required key missing",
+                path=_join(path, yaml_name(cls, name)),
+                allowed=_describe(hints[name]),
+            )
+    obj = cls(**kwargs)
+    checks.check(obj, path)
+    return obj
+
+
+# ------------------------------------------------------------------------------------- overrides
+def parse_override(text: str) -> tuple[str, Any]:
+    """'a.b.c=value' → ('a.b.c', parsed YAML scalar or list)."""
+    if "=" not in text:
+        raise CaseError(
+            "an override must read key.path=value", path="--set", value=text, has_value=True
+        )
+    key, _, rhs = text.partition("=")
+    key = key.strip()
+    if not key:
+        raise CaseError("an override needs a key path", path="--set", value=text, has_value=True)
+    try:
+        value = yaml.safe_load(rhs) if rhs.strip() else None
+    except yaml.YAMLError as exc:
+        raise CaseError(
+            f"cannot parse the value ({exc.__class__.__name__})", path=key, value=rhs, has_value=True
+        ) from None
+    return key, value
+
+
+def apply_override(raw: dict, key: str, value: Any) -> None:
+    """Set raw[key.path] = value, creating mappings on the way; a non-mapping on the way is an error."""
+    parts = key.split(".")
+    node = raw
+    for i, part in enumerate(parts[:-1]):
+        nxt = node.get(part)
+        if nxt is None:
+            nxt = node[part] = {}
+        if not isinstance(nxt, dict):
+            raise CaseError(
+                "cannot set a key below a value that is not a mapping",
+                path=".".join(parts[: i + 1]),
+                value=nxt,
+                has_value=True,
+            )
+        node = nxt
+    node[parts[-1]] = value
+
+
+def read_yaml(path: str | Path) -> dict:
+    path = Path(path)
+    if not path.exists():
+        raise CaseError("no such file", file=str(path))
+    if path.is_dir():
+        raise CaseError("is a directory, not a case file", file=str(path))
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise CaseError(f"cannot read the file ({exc})", file=str(path)) from None
+    try:
+        raw = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise CaseError(f"YAML syntax error at {where}{problem}", file=str(path)) from None
+    if raw is None:
+        raise CaseError("the file is empty", file=str(path))
+    if not isinstance(raw, dict):
+        raise CaseError("the top level must be a mapping of keys", file=str(path))
+    return raw
+
+
+def case_from_dict(raw: dict, source: str | None = None, overrides: typing.Iterable[str] = ()) -> Case:
+    raw = _deep_copy(raw)
+    for text in overrides:
+        key, value = parse_override(text)
+        try:
+            apply_override(raw, key, value)
+        except CaseError as exc:
+            raise exc.with_file(source or "<case>") from None
+    try:
+        raw = checks.fill_time(raw)
+        case = build(Case, raw, "")
+        checks.check_case(case)
+    except CaseError as exc:
+        raise exc.with_file(source or "<case>") from None
+    return dataclasses.replace(case, source=source)
+
+
+def load_case(path: str | Path, overrides: typing.Iterable[str] = ()) -> Case:
+    """Read, validate and resolve a case file (with `--set` overrides applied first)."""
+    return case_from_dict(read_yaml(path), source=str(path), overrides=overrides)
+
+
+def _deep_copy(x: Any) -> Any:
+    if isinstance(x, dict):
+        return {k: _deep_copy(v) for k, v in x.items()}
+    if isinstance(x, list):
+        return [_deep_copy(v) for v in x]
+    return x
+
+
+# ---------------------------------------------------------------------------------------- dumping
+def to_dict(obj: Any) -> Any:
+    """A resolved case (or part) as plain YAML-ready data, with YAML key names."""
+    if isinstance(obj, Sweep):
+        out: dict[str, Any] = {k: list(v) for k, v in obj.params}
+        if obj.zip:
+            out["zip"] = True
+        return out
+    if dataclasses.is_dataclass(obj):
+        out = {}
+        for f in dataclasses.fields(obj):
+            if f.name == "source":
+                continue
+            value = getattr(obj, f.name)
+            key = yaml_name(type(obj), f.name)
+            if isinstance(obj, DensityLaw) and f.name == "table":
+                out[key] = None if value is None else {a: b for a, b in value}
+            elif isinstance(obj, Profile) and f.name == "values" and value is not None:
+                out["value"] = list(value)
+            else:
+                out[key] = to_dict(value)
+        if isinstance(obj, Profile):
+            out = {k: v for k, v in out.items() if v is not None}
+            if "values" in out:
+                del out["values"]
+        return out
+    if isinstance(obj, tuple):
+        return [to_dict(v) for v in obj]
+    return obj
+
+
+def dump_case(case: Case, version: str | None = None) -> str:
+    data = to_dict(case)
+    if version:
+        data = {"tegap_version": version, **data}
+    return yaml.safe_dump(data, sort_keys=False, allow_unicode=True)

@@ -1,0 +1,25 @@
+"""Shared test set-up: headless matplotlib, floating-point errors raise, a seeded generator."""
+
+from __future__ import annotations
+
+import os
+
+import matplotlib
+import numpy as np
+import pytest
+
+matplotlib.use("Agg")
+os.environ.setdefault("MPLBACKEND", "Agg")
+np.seterr(all="raise")
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+@pytest.fixture
+def rng() -> np.random.Generator:
+    return np.random.default_rng(20261214)
+
+
+@pytest.fixture
+def repo_root() -> str:
+    return ROOT

@@ -97,4 +97,10 @@ class RunFailure(Exception):
         return ", ".join(bits)
 
     def as_dict(self) -> dict:
-        return {"reason": self.render(), "kind": self.kind, "t": self.t, "y": self.y, "field": self.field}
+        return {
+            "reason": self.render(),
+            "kind": self.kind,
+            "t": self.t,
+            "y": self.y,
+            "field": self.field,
+        }

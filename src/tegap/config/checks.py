@@ -72,14 +72,19 @@ def _check_profile(p: s.Profile, path: str) -> None:
                 "table needs y and value lists of the same length (≥ 2)", path=_j(path, "value")
             )
         if any(b <= a for a, b in zip(p.y, p.y[1:])):
-            raise CaseError("table positions y must increase", path=_j(path, "y"), value=list(p.y),
-                            has_value=True)
+            raise CaseError(
+                "table positions y must increase",
+                path=_j(path, "y"),
+                value=list(p.y),
+                has_value=True,
+            )
 
 
 def _check_segment(g: s.Segment, path: str) -> None:
     if (g.value is None) == (g.ramp_to is None):
         raise CaseError(
-            "a protocol segment needs exactly one of value, ramp_to", path=path,
+            "a protocol segment needs exactly one of value, ramp_to",
+            path=path,
             allowed="{until, value} or {until, ramp_to}",
         )
 
@@ -119,7 +124,9 @@ def _check_times(o: s.OutputTimes, path: str) -> None:
         if not o.list or any(b <= a for a, b in zip(o.list, o.list[1:])) or o.list[0] < 0:
             raise CaseError(
                 "list must be non-empty, non-negative and increasing",
-                path=_j(path, "list"), value=list(o.list), has_value=True,
+                path=_j(path, "list"),
+                value=list(o.list),
+                has_value=True,
             )
 
 
@@ -127,7 +134,9 @@ def _check_decay(d: s.DecayLength, path: str) -> None:
     if d.window is not None and not (0 <= d.window[0] < d.window[1]):
         raise CaseError(
             "window must be [start, end] with 0 ≤ start < end",
-            path=_j(path, "window"), value=list(d.window), has_value=True,
+            path=_j(path, "window"),
+            value=list(d.window),
+            has_value=True,
         )
 
 
@@ -206,8 +215,11 @@ def check_case(case: s.Case) -> None:
             )
     if case.drive.control == "stress" and m.eta == 0 and m.rho == 0:
         raise CaseError(
-            "stress control needs eta > 0 (γ̇ = (Σ − σ^e)/η)", path="material.eta",
-            value=m.eta, has_value=True, allowed="> 0",
+            "stress control needs eta > 0 (γ̇ = (Σ − σ^e)/η)",
+            path="material.eta",
+            value=m.eta,
+            has_value=True,
+            allowed="> 0",
         )
     profiles: list[tuple[str, s.Profile]] = []
     if m.density is not None:
@@ -235,16 +247,22 @@ def check_case(case: s.Case) -> None:
         for i, r in enumerate(gap.refine):
             if not 0 <= r.y <= gap.L:
                 raise CaseError(
-                    "refinement centre outside the gap", path=f"gap.refine[{i}].y",
-                    value=r.y, has_value=True, allowed=f"0 ≤ y ≤ {gap.L:g}",
+                    "refinement centre outside the gap",
+                    path=f"gap.refine[{i}].y",
+                    value=r.y,
+                    has_value=True,
+                    allowed=f"0 ≤ y ≤ {gap.L:g}",
                 )
     if m.density is not None and m.density.mode == "mobile" and gap is None:
         raise CaseError("a mobile density needs a gap: section", path="material.density.mode")
     if case.flow_curve is not None:
         if case.drive.control != "rate":
             raise CaseError(
-                "a flow curve is rate controlled", path="drive.control",
-                value=case.drive.control, has_value=True, allowed="rate",
+                "a flow curve is rate controlled",
+                path="drive.control",
+                value=case.drive.control,
+                has_value=True,
+                allowed="rate",
             )
         fc = case.flow_curve
         if fc.rates.log is not None and fc.to is None:
@@ -255,19 +273,27 @@ def check_case(case: s.Case) -> None:
             raise CaseError("a transient flow curve needs 'dwell'", path="flow_curve.dwell")
     if case.output.times.list is not None and case.output.times.list[-1] > case.time.t_end:
         raise CaseError(
-            "output time after time.t_end", path="output.times.list",
-            value=case.output.times.list[-1], has_value=True, allowed=f"≤ {case.time.t_end:g}",
+            "output time after time.t_end",
+            path="output.times.list",
+            value=case.output.times.list[-1],
+            has_value=True,
+            allowed=f"≤ {case.time.t_end:g}",
         )
     if case.output.times.log is not None and case.output.times.log.from_ >= case.time.t_end:
         raise CaseError(
-            "log output must start before time.t_end", path="output.times.log.from",
-            value=case.output.times.log.from_, has_value=True,
+            "log output must start before time.t_end",
+            path="output.times.log.from",
+            value=case.output.times.log.from_,
+            has_value=True,
         )
     if case.solver == "uniform" and not is_uniform(case):
         raise CaseError(
             "solver: uniform needs a uniform case (no profiles, perturbation, density contrast, "
             "inertia or wall conditions on T_m)",
-            path="solver", value=case.solver, has_value=True, allowed="auto | gap",
+            path="solver",
+            value=case.solver,
+            has_value=True,
+            allowed="auto | gap",
         )
 
 
@@ -284,8 +310,11 @@ def is_uniform(case: s.Case) -> bool:
         return False
     if case.initial.perturbation is not None:
         return False
-    if any(isinstance(getattr(case.initial, k), s.Profile) and getattr(case.initial, k).type
-           != "uniform" for k in ("eps_e", "eps_d", "T_m")):
+    if any(
+        isinstance(getattr(case.initial, k), s.Profile)
+        and getattr(case.initial, k).type != "uniform"
+        for k in ("eps_e", "eps_d", "T_m")
+    ):
         return False
     if case.drive.control == "stress" and case.drive.wall_mass > 0:
         return False

@@ -40,9 +40,12 @@ def _describe(tp: Any) -> str:
         return "a list"
     if dataclasses.is_dataclass(tp):
         return "a mapping"
-    return {float: "a finite number", int: "an integer", bool: "true or false", str: "a string"}.get(
-        tp, str(tp)
-    )
+    return {
+        float: "a finite number",
+        int: "an integer",
+        bool: "true or false",
+        str: "a string",
+    }.get(tp, str(tp))
 
 
 def _range_text(meta: typing.Mapping[str, Any]) -> str | None:
@@ -133,7 +136,9 @@ def convert(tp: Any, value: Any, path: str, meta: typing.Mapping[str, Any] | Non
             raise CaseError(
                 f"must be a list of {len(args)} items", path=path, value=value, has_value=True
             )
-        return tuple(convert(a, v, f"{path}[{i}]", meta) for i, (a, v) in enumerate(zip(args, value)))
+        return tuple(
+            convert(a, v, f"{path}[{i}]", meta) for i, (a, v) in enumerate(zip(args, value))
+        )
     if dataclasses.is_dataclass(tp):
         return build(tp, value, path)
     if tp is Any:
@@ -150,9 +155,7 @@ def _preprocess(cls: type, raw: dict, path: str) -> dict:
 
 def _build_density_table(value: Any, path: str) -> tuple[tuple[float, float], ...]:
     if not isinstance(value, dict) or not value:
-        raise CaseError(
-            "must be a mapping {rho2: value}", path=path, value=value, has_value=True
-        )
+        raise CaseError("must be a mapping {rho2: value}", path=path, value=value, has_value=True)
     pairs = []
     for k, v in value.items():
         rho = _number(k, f"{path}.{k}", {})
@@ -168,12 +171,16 @@ def _build_sweep(raw: Any, path: str) -> Sweep:
     raw = dict(raw)
     zipped = raw.pop("zip", False)
     if not isinstance(zipped, bool):
-        raise CaseError("must be true or false", path=_join(path, "zip"), value=zipped, has_value=True)
+        raise CaseError(
+            "must be true or false", path=_join(path, "zip"), value=zipped, has_value=True
+        )
     params = []
     for key, values in raw.items():
         if not isinstance(values, list) or not values:
             raise CaseError(
-                "must be a non-empty list of values", path=_join(path, str(key)), value=values,
+                "must be a non-empty list of values",
+                path=_join(path, str(key)),
+                value=values,
                 has_value=True,
             )
         params.append((str(key), tuple(values)))
@@ -236,7 +243,10 @@ def parse_override(text: str) -> tuple[str, Any]:
         value = yaml.safe_load(rhs) if rhs.strip() else None
     except yaml.YAMLError as exc:
         raise CaseError(
-            f"cannot parse the value ({exc.__class__.__name__})", path=key, value=rhs, has_value=True
+            f"cannot parse the value ({exc.__class__.__name__})",
+            path=key,
+            value=rhs,
+            has_value=True,
         ) from None
     return key, value
 
@@ -284,7 +294,9 @@ def read_yaml(path: str | Path) -> dict:
     return raw
 
 
-def case_from_dict(raw: dict, source: str | None = None, overrides: typing.Iterable[str] = ()) -> Case:
+def case_from_dict(
+    raw: dict, source: str | None = None, overrides: typing.Iterable[str] = ()
+) -> Case:
     raw = _deep_copy(raw)
     for text in overrides:
         key, value = parse_override(text)

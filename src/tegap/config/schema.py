@@ -104,7 +104,9 @@ class Profile:
     outside: float | None = field_(None, doc="value outside [y1, y2]")
     width: float | None = field_(None, gt=0, doc="tanh smoothing width")
     y: tuple[float, ...] | None = field_(None, doc="table positions (increasing)")
-    values: tuple[float, ...] | None = field_(None, doc="table values (YAML key 'value' for tables)")
+    values: tuple[float, ...] | None = field_(
+        None, doc="table values (YAML key 'value' for tables)"
+    )
 
 
 @dataclass(frozen=True)
@@ -114,7 +116,9 @@ class DensityLaw:
 
     law: str = field_("linear", choices=("linear", "exponential", "table"))
     slope: float = field_(0.0)
-    table: tuple[tuple[float, float], ...] | None = field_(None, doc="(ρ₂, value) pairs, YAML 'values'")
+    table: tuple[tuple[float, float], ...] | None = field_(
+        None, doc="(ρ₂, value) pairs, YAML 'values'"
+    )
 
 
 @dataclass(frozen=True)
@@ -276,7 +280,9 @@ class BandWidth:
 class DecayLength:
     field: str = field_("T_m", choices=("T_m", "theta", "gamma_dot"))
     side: str = field_("auto", choices=("auto", "lower", "upper"))
-    window: tuple[float, float] | None = field_(None, doc="fit window, distances from the interface")
+    window: tuple[float, float] | None = field_(
+        None, doc="fit window, distances from the interface"
+    )
     interface: float | None = field_(None, doc="interface position (default: the density step)")
 
 

@@ -1,0 +1,116 @@
+"""Drive protocols and output times, shared by both solvers (pure numpy).
+
+A `DriveSignal` is the wall drive as a function of time: constant, piecewise (holds and linear ramps, so
+jumps and inversions are holds with a new value), or oscillation `mean + amplitude·cos(ωt + phase)`.
+`breakpoints` lists the times where the signal or its slope jumps: solvers stop there and restart their
+integrators (an integrator must never step across a jump).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class DriveSignal:
+    """Piecewise-smooth drive. `pieces`: (t_start, t_end, kind, a, b), kind 'hold' (value a) or 'ramp'
+    (a → b linearly); after the last piece the last value holds. `osc`: (mean, amplitude, ω, phase)."""
+
+    control: str
+    pieces: tuple[tuple[float, float, str, float, float], ...] = ()
+    osc: tuple[float, float, float, float] | None = None
+    before: float = 0.0  # value for t < 0 (the pre-jump state)
+
+    @classmethod
+    def from_config(cls, drive, scale: float = 1.0) -> DriveSignal:
+        """From a `tegap.config.Drive`; `scale` converts units (e.g. γ̇ → V = 2γ̇L)."""
+        if drive.oscillation is not None:
+            o = drive.oscillation
+            osc = (o.mean * scale, o.amplitude * scale, o.omega, o.phase)
+            before = drive.initial_value * scale if drive.initial_value is not None else 0.0
+            return cls(drive.control, (), osc, before)
+        if drive.value is not None:
+            v = drive.value * scale
+            before = drive.initial_value * scale if drive.initial_value is not None else v
+            return cls(drive.control, ((0.0, math.inf, "hold", v, v),), None, before)
+        pieces = []
+        t0 = 0.0
+        prev = (drive.initial_value or 0.0) * scale
+        for seg in drive.protocol:
+            if seg.ramp_to is not None:
+                end = seg.ramp_to * scale
+                pieces.append((t0, seg.until, "ramp", prev, end))
+            else:
+                end = seg.value * scale
+                pieces.append((t0, seg.until, "hold", end, end))
+            prev = end
+            t0 = seg.until
+        before = drive.initial_value * scale if drive.initial_value is not None else 0.0
+        return cls(drive.control, tuple(pieces), None, before)
+
+    def value(self, t: float | np.ndarray) -> np.ndarray | float:
+        """The drive at time t (vectorised); right-continuous at jumps."""
+        if self.osc is not None:
+            mean, amp, om, ph = self.osc
+            return mean + amp * np.cos(om * np.asarray(t) + ph)
+        t_arr = np.asarray(t, dtype=float)
+        out = np.full(t_arr.shape, self.pieces[-1][4] if self.pieces else 0.0)
+        for t0, t1, kind, a, b in reversed(self.pieces):
+            inside = (t_arr >= t0) & (t_arr < t1)
+            if kind == "hold":
+                out = np.where(inside, a, out)
+            else:
+                frac = (t_arr - t0) / (t1 - t0)
+                out = np.where(inside, a + (b - a) * frac, out)
+        out = np.where(t_arr < 0, self.before, out)
+        return float(out) if np.ndim(out) == 0 else out
+
+    def rate(self, t: float) -> float:
+        """d(drive)/dt at t (0 on holds)."""
+        if self.osc is not None:
+            mean, amp, om, ph = self.osc
+            return -amp * om * math.sin(om * t + ph)
+        for t0, t1, kind, a, b in self.pieces:
+            if t0 <= t < t1:
+                return 0.0 if kind == "hold" else (b - a) / (t1 - t0)
+        return 0.0
+
+    def breakpoints(self, t_end: float) -> list[float]:
+        """Times in (0, t_end) where the drive or its slope jumps."""
+        pts = {p[1] for p in self.pieces if 0 < p[1] < t_end}
+        return sorted(pts)
+
+    def initial(self) -> float:
+        """The value just after t = 0."""
+        return float(self.value(0.0))
+
+
+def output_times(times, t_end: float) -> np.ndarray:
+    """Requested output times (a `tegap.config.OutputTimes`) as an increasing array that includes 0
+    and t_end."""
+    if times.every is not None:
+        n = int(math.floor(t_end / times.every + 1e-9))
+        ts = times.every * np.arange(n + 1)
+    elif times.list is not None:
+        ts = np.asarray(times.list, dtype=float)
+    elif times.log is not None:
+        ts = np.geomspace(times.log.from_, t_end, times.log.count)
+    else:
+        ts = np.linspace(0.0, t_end, times.count + 1)
+    ts = ts[(ts >= 0) & (ts <= t_end)]
+    ts = np.unique(np.concatenate([[0.0], ts, [t_end]]))
+    return ts
+
+
+def segments(t_out: np.ndarray, breaks: list[float]) -> list[np.ndarray]:
+    """Split the output times into integration legs that end at the breakpoints: each leg is an array
+    of times starting at a breakpoint (or 0) and ending at the next one (or t_end)."""
+    edges = [float(t_out[0]), *[b for b in breaks if t_out[0] < b < t_out[-1]], float(t_out[-1])]
+    legs = []
+    for a, b in zip(edges[:-1], edges[1:]):
+        inner = t_out[(t_out > a) & (t_out < b)]
+        legs.append(np.concatenate([[a], inner, [b]]))
+    return legs

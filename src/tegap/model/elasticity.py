@@ -1,0 +1,72 @@
+"""Elastic energy w_el(ε, ε_d), stress σ^e and normal stress (MODEL.md §2.3; paper Eq. (19), (40)).
+
+Components: ε ≡ ε^e_12 (`eps`), ε_d ≡ ε^e_11 = −ε^e_22 (`eps_d`), s ≡ ε² + ε_d².
+σ^e_12 = ½∂w/∂ε and σ^e_11 = ½∂w/∂ε_d (each tensor component appears twice in ε_ij ε_ij).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+ArrayLike = np.ndarray | float
+
+
+def linear_energy(eps: ArrayLike, eps_d: ArrayLike, K: ArrayLike) -> np.ndarray:
+    """w_el = ½K ε_ij ε_ij = K(ε² + ε_d²)."""
+    return K * (np.square(eps) + np.square(eps_d))
+
+
+def quartic_energy(eps: ArrayLike, eps_d: ArrayLike, K1: ArrayLike, K2: float) -> np.ndarray:
+    """w_el = K₁s − ½K₂s², s = ε² + ε_d² (Eq. (19) in the 1D gap)."""
+    s = np.square(eps) + np.square(eps_d)
+    return K1 * s - 0.5 * K2 * s * s
+
+
+def stress(
+    eps: ArrayLike, eps_d: ArrayLike, K: ArrayLike, K2: float | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Elastic shear and normal stress with their strain derivatives.
+
+    linear (K2 None): σ^e = Kε, σ^e_11 = Kε_d. quartic: σ^e = [K₁ − K₂s]ε, σ^e_11 = [K₁ − K₂s]ε_d.
+    Returns (sig, sig_d, dsig_deps, dsig_depsd, dsigd_depsd); dsigd_deps = dsig_depsd (symmetric).
+    """
+    eps = np.asarray(eps, dtype=float)
+    eps_d = np.asarray(eps_d, dtype=float)
+    if K2 is None:
+        k = np.broadcast_to(np.asarray(K, dtype=float), np.broadcast(eps, eps_d).shape)
+        zero = np.zeros_like(k)
+        return k * eps, k * eps_d, k.copy(), zero, k.copy()
+    s = eps * eps + eps_d * eps_d
+    keff = K - K2 * s
+    return (
+        keff * eps,
+        keff * eps_d,
+        keff - 2 * K2 * eps * eps,
+        -2 * K2 * eps * eps_d,
+        keff - 2 * K2 * eps_d * eps_d,
+    )
+
+
+def normal_stress_difference(sig_d: ArrayLike) -> np.ndarray:
+    """N₁ = σ^e_11 − σ^e_22 = 2σ^e_11 (= 2Kε_d for linear elasticity)."""
+    return 2.0 * np.asarray(sig_d)
+
+
+def aging_modulus(
+    theta: ArrayLike, K0: ArrayLike, Delta: float, alpha: float, T1: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """K = K₀[1 + Δ exp(−αT_m²/T₁²)], Eq. (40); returns (K, dK/dθ) with θ = T_m²."""
+    th = np.maximum(np.asarray(theta, dtype=float), 0.0)
+    e = np.exp(-alpha * th / T1**2)
+    return K0 * (1.0 + Delta * e), -K0 * Delta * alpha / T1**2 * e
+
+
+def yield_radius_sq(K1: float, K2: float) -> float:
+    """Static yield circle ε² + ε_d² < K₁/(3K₂), Eq. (18): the inflection of the quartic energy."""
+    return K1 / (3.0 * K2)
+
+
+def yield_margin(eps: ArrayLike, eps_d: ArrayLike, K1: float, K2: float) -> np.ndarray:
+    """1 − s/s_Y: positive inside the yield circle, zero on it, negative outside (Eq. (18))."""
+    s = np.square(eps) + np.square(eps_d)
+    return 1.0 - s / yield_radius_sq(K1, K2)

@@ -1,0 +1,132 @@
+"""Results as immutable values, passed from solvers to observers (writers, plots, analysis).
+
+A solver calls `observer.start(meta)`, then `observer.frame(f)` at every output time, then
+`observer.finish(final)`; a failing run calls `observer.fail(failure)` after the frames it got through.
+Nothing here imports a solver, meshio or matplotlib.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+
+# Uniform runs: one row per output time (INTERFACE.md history.csv columns first, then extras).
+UNIFORM_COLUMNS = ("t", "gamma_dot", "sigma", "eps_e", "eps_d", "T_m")
+UNIFORM_EXTRA = ("theta", "sigma_e", "N1", "energy_residual")
+# Gap runs.
+GAP_COLUMNS = (
+    "t",
+    "wall_velocity",
+    "wall_stress",
+    "apparent_rate",
+    "eps_e_mean",
+    "T_m_mean",
+    "band_width",
+    "energy_residual",
+)
+# VTU field names (INTERFACE.md), point data on nodes, DG fields also as cell data.
+VTU_FIELDS = (
+    "v",
+    "gamma_dot",
+    "eps_e",
+    "eps_d",
+    "T_m",
+    "theta",
+    "sigma",
+    "sigma_e",
+    "rho2",
+    "dissipation",
+)
+
+
+@dataclass(frozen=True)
+class Frame:
+    """The state at one output time.
+
+    `scalars`: the history row (uniform: UNIFORM_COLUMNS + extras; gap: GAP_COLUMNS + extras).
+    Gap runs also carry `y_nodes` (mesh vertices, increasing), `point_data` (name → array on y_nodes,
+    every VTU_FIELDS name) and `cell_data` (name → array per element: the DG fields gamma_dot, eps_e,
+    eps_d, sigma, sigma_e, rho2, dissipation as element means).
+    """
+
+    t: float
+    scalars: dict[str, float]
+    y_nodes: np.ndarray | None = None
+    point_data: dict[str, np.ndarray] = field(default_factory=dict)
+    cell_data: dict[str, np.ndarray] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class RunMeta:
+    """What observers need before the first frame."""
+
+    case: Any  # tegap.config.Case
+    solver: str  # "uniform" | "gap" | "flow_curve"
+    columns: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class Final:
+    """After the last frame: summary pieces the solver knows (INTERFACE.md summary.json)."""
+
+    final: dict[str, float]
+    energy: dict[str, float]
+    stats: dict[str, float]
+    extra: dict[str, Any] = field(default_factory=dict)
+
+
+class Observer(Protocol):
+    def start(self, meta: RunMeta) -> None: ...
+    def frame(self, frame: Frame) -> None: ...
+    def finish(self, final: Final) -> None: ...
+    def fail(self, failure: Exception) -> None: ...
+
+
+class Recorder:
+    """An observer that keeps every frame in memory (tests, analysis, plots)."""
+
+    def __init__(self) -> None:
+        self.meta: RunMeta | None = None
+        self.frames: list[Frame] = []
+        self.final: Final | None = None
+        self.failure: Exception | None = None
+
+    def start(self, meta: RunMeta) -> None:
+        self.meta = meta
+
+    def frame(self, frame: Frame) -> None:
+        self.frames.append(frame)
+
+    def finish(self, final: Final) -> None:
+        self.final = final
+
+    def fail(self, failure: Exception) -> None:
+        self.failure = failure
+
+    def column(self, name: str) -> np.ndarray:
+        return np.array([f.scalars[name] for f in self.frames])
+
+
+class Fanout:
+    """Send every event to several observers, in order."""
+
+    def __init__(self, *observers: Observer) -> None:
+        self.observers = observers
+
+    def start(self, meta: RunMeta) -> None:
+        for o in self.observers:
+            o.start(meta)
+
+    def frame(self, frame: Frame) -> None:
+        for o in self.observers:
+            o.frame(frame)
+
+    def finish(self, final: Final) -> None:
+        for o in self.observers:
+            o.finish(final)
+
+    def fail(self, failure: Exception) -> None:
+        for o in self.observers:
+            o.fail(failure)

@@ -211,7 +211,7 @@ def build(cls: type, raw: Any, path: str = "") -> Any:
                 suggestion=nearest(key, by_yaml),
             )
         name = by_yaml[key]
-        if cls is DensityLaw and name == "table":
+        if cls is DensityLaw and name == "table" and value is not None:
             kwargs[name] = _build_density_table(value, sub)
             continue
         kwargs[name] = convert(hints[name], value, sub, fields[name].metadata)

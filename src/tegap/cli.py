@@ -1,0 +1,206 @@
+"""The `tegap` command (INTERFACE.md): run, check, list, plot, sweep.
+
+Exit codes: 0 success; 2 bad input (file, YAML, schema, values); 3 the run failed. No Python traceback
+reaches the user (set TEGAP_DEBUG=1 to see one for an internal error).
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import os
+import sys
+import traceback
+from collections.abc import Sequence
+from pathlib import Path
+
+from tegap import __version__
+from tegap.errors import EXIT_BAD_INPUT, EXIT_RUN_FAILED, CaseError, RunFailure
+
+log = logging.getLogger("tegap")
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that exits with code 2 and one line on a usage error (as it does), without a traceback."""
+
+    def error(self, message: str) -> None:  # pragma: no cover - argparse prints usage
+        self.print_usage(sys.stderr)
+        self.exit(EXIT_BAD_INPUT, f"tegap: error: {message}\n")
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="tegap", description="Transient Elasticity across a 1D shear gap")
+    p.add_argument("--version", action="version", version=f"tegap {__version__}")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    def common_run(q: argparse.ArgumentParser) -> None:
+        q.add_argument("case", help="case file (YAML)")
+        q.add_argument("--out", help="output folder (default runs/<name>/)")
+        q.add_argument(
+            "--set",
+            action="append",
+            default=[],
+            metavar="KEY.PATH=VALUE",
+            help="override a case key (repeatable)",
+        )
+        q.add_argument("--quiet", action="store_true", help="no progress output")
+        q.add_argument("--resume", action="store_true", help="continue an interrupted run or sweep")
+        q.add_argument("--workers", type=int, default=None, help="sweep: local worker processes")
+        q.add_argument("--scheduler", default=None, help="sweep: Dask scheduler address or 'local'")
+        q.add_argument("--no-plots", action="store_true", help="skip the figures")
+
+    r = sub.add_parser("run", help="run one case (a sweep if the file has sweep:)")
+    common_run(r)
+    s = sub.add_parser("sweep", help="a parameter sweep")
+    common_run(s)
+    s.add_argument(
+        "--param",
+        action="append",
+        default=[],
+        metavar="KEY.PATH=V1,V2,...",
+        help="swept key and its values (repeatable; cartesian product)",
+    )
+    s.add_argument("--zip", action="store_true", help="zip the swept lists instead of a product")
+    c = sub.add_parser("check", help="validate a case and print it resolved")
+    c.add_argument("case")
+    c.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE")
+    sub.add_parser("list", help="list the shipped cases")
+    pl = sub.add_parser("plot", help="(re)draw the figures of a finished run or sweep")
+    pl.add_argument("run_dir")
+    return p
+
+
+def cases_root() -> Path:
+    """The shipped `cases/` folder: $TEGAP_CASES, ./cases, or the one beside the source tree."""
+    env = os.environ.get("TEGAP_CASES")
+    if env:
+        return Path(env)
+    here = Path(__file__).resolve().parents[2] / "cases"
+    if here.is_dir():
+        return here
+    return Path.cwd() / "cases"
+
+
+def _cmd_list() -> int:
+    import yaml
+
+    root = cases_root()
+    files = sorted(root.rglob("*.yaml"))
+    if not files:
+        print(f"no cases found under {root}")
+        return 0
+    width = max(len(str(f.relative_to(root))) for f in files)
+    for f in files:
+        try:
+            desc = (yaml.safe_load(f.read_text()) or {}).get("description", "")
+        except Exception:
+            desc = "(unreadable)"
+        print(f"{f.relative_to(root)!s:<{width}}  {desc}")
+    return 0
+
+
+def _cmd_check(args: argparse.Namespace) -> int:
+    from tegap.config import dump_case, load_case
+    from tegap.run import choose_solver
+
+    case = load_case(args.case, args.set)
+    sys.stdout.write(dump_case(case, __version__))
+    sys.stdout.write(f"# solver chosen: {choose_solver(case)}\n")
+    return 0
+
+
+def _cmd_run(
+    args: argparse.Namespace, sweep_params: Sequence[str] = (), zipped: bool = False
+) -> int:
+    from tegap.config.load import case_from_dict, read_yaml
+
+    raw = read_yaml(args.case)
+    case = case_from_dict(raw, source=args.case, overrides=args.set)
+    if case.sweep is not None or sweep_params:
+        from tegap.sweep import run_sweep, sweep_points
+
+        points = sweep_points(case, raw, args.set, sweep_params, zipped, source=args.case)
+        result = run_sweep(
+            points,
+            out_dir=args.out or str(Path("runs") / case.name),
+            workers=args.workers,
+            scheduler=args.scheduler,
+            resume=args.resume,
+            quiet=args.quiet,
+            plots=not args.no_plots,
+        )
+        return 0 if result.all_ok else EXIT_RUN_FAILED
+    from tegap.run import run_case
+
+    summary = run_case(
+        case,
+        args.out,
+        quiet=args.quiet,
+        resume=args.resume,
+        plots=False if args.no_plots else None,
+    )
+    if not args.quiet:
+        out = args.out or str(Path("runs") / case.name)
+        print(f"{case.name}: {summary.get('status', 'ok')} → {out}")
+    return 0
+
+
+def _cmd_plot(args: argparse.Namespace) -> int:
+    from tegap.plots import plot_run, plot_sweep
+
+    d = Path(args.run_dir)
+    if not d.is_dir():
+        raise CaseError("no such run folder", file=str(d))
+    if (d / "sweep.csv").exists():
+        files = plot_sweep(d)
+    elif (d / "summary.json").exists() or (d / "history.csv").exists():
+        files = plot_run(d)
+    else:
+        raise CaseError("not a run folder (no summary.json, history.csv or sweep.csv)", file=str(d))
+    for f in files:
+        print(f)
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    logging.basicConfig(level=logging.WARNING, format="tegap: %(message)s")
+    args = _parser().parse_args(argv)
+    try:
+        if args.command == "list":
+            return _cmd_list()
+        if args.command == "check":
+            return _cmd_check(args)
+        if args.command == "plot":
+            return _cmd_plot(args)
+        if args.command == "sweep":
+            if not args.param:
+                from tegap.config.load import read_yaml
+
+                if "sweep" not in read_yaml(args.case):
+                    raise CaseError(
+                        "a sweep needs --param key.path=v1,v2,... or a sweep: section",
+                        file=args.case,
+                    )
+            return _cmd_run(args, args.param, args.zip)
+        return _cmd_run(args)
+    except CaseError as exc:
+        print(f"tegap: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except RunFailure as exc:
+        print(f"tegap: run failed: {exc}", file=sys.stderr)
+        return EXIT_RUN_FAILED
+    except KeyboardInterrupt:
+        print("tegap: interrupted; outputs so far are kept", file=sys.stderr)
+        return 130
+    except Exception as exc:  # an internal error: one line, the traceback only on request
+        if os.environ.get("TEGAP_DEBUG"):
+            traceback.print_exc()
+        print(
+            f"tegap: internal error: {type(exc).__name__}: {exc} (set TEGAP_DEBUG=1 for details)",
+            file=sys.stderr,
+        )
+        return 1
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())

@@ -1,0 +1,165 @@
+"""The run driver: one case → one output folder (INTERFACE.md), whatever the solver.
+
+A solver makes steps and reports frames; this driver wires the observers (writers, progress, an in-memory
+recorder), runs the analyses of `case.analysis` on the recorded frames, and draws the figures. A failing run
+keeps what it wrote and ends with `summary.json` `status: failed` and the reason.
+"""
+
+from __future__ import annotations
+
+import logging
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from tegap import __version__
+from tegap.config import Case, is_uniform
+from tegap.errors import RunFailure
+from tegap.results import Fanout, Final, Frame, Recorder, RunMeta
+
+log = logging.getLogger(__name__)
+
+
+def choose_solver(case: Case) -> str:
+    """'flow_curve', 'uniform' or 'gap' (MODEL.md §3: `auto` runs uniform cases on the ODE core)."""
+    if case.flow_curve is not None:
+        return "flow_curve"
+    if case.solver == "gap":
+        return "gap"
+    if case.solver == "uniform":
+        return "uniform"
+    return "uniform" if is_uniform(case) else "gap"
+
+
+class Progress:
+    """Progress on stderr: a bar when stderr is a terminal, else one log line per output time."""
+
+    def __init__(self, quiet: bool = False, stream: Any = None) -> None:
+        self.quiet = quiet
+        self.stream = stream or sys.stderr
+        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
+        self.t_end = 1.0
+        self.name = ""
+        self.count = 0
+
+    def start(self, meta: RunMeta) -> None:
+        self.t_end = meta.case.time.t_end
+        self.name = meta.case.name
+        self.t0 = time.perf_counter()
+
+    def frame(self, frame: Frame) -> None:
+        self.count += 1
+        if self.quiet:
+            return
+        frac = min(1.0, frame.t / self.t_end) if self.t_end > 0 else 1.0
+        if self.tty:
+            n = int(30 * frac)
+            self.stream.write(
+                f"\r{self.name}: [{'#' * n}{'.' * (30 - n)}] {100 * frac:5.1f}%  t = {frame.t:.4g}"
+            )
+            self.stream.flush()
+        else:
+            self.stream.write(f"{self.name}: output {self.count} at t = {frame.t:.6g}\n")
+
+    def _close(self) -> None:
+        if self.tty and not self.quiet:
+            self.stream.write("\n")
+            self.stream.flush()
+
+    def finish(self, final: Final) -> None:
+        self._close()
+
+    def fail(self, failure: Exception) -> None:
+        self._close()
+
+
+def _solver_fn(kind: str):
+    if kind == "flow_curve":
+        from tegap.uniform import flow_curve
+
+        return flow_curve
+    if kind == "uniform":
+        from tegap.uniform import solve
+
+        return solve
+    from tegap.gap import solve
+
+    return solve
+
+
+def run_case(
+    case: Case,
+    out_dir: str | Path | None = None,
+    *,
+    quiet: bool = False,
+    resume: bool = False,
+    plots: bool | None = None,
+) -> dict:
+    """Run `case`, writing the INTERFACE.md outputs to `out_dir` (default `runs/<name>/`).
+
+    Returns the summary dict (as written to summary.json). Raises `RunFailure` after writing a failed
+    summary when the run stops early.
+    """
+    from tegap.analysis import run_analysis
+    from tegap.io.observers import OutputObserver
+
+    out = Path(out_dir) if out_dir is not None else Path("runs") / case.name
+    kind = choose_solver(case)
+    writer = OutputObserver(out, case, __version__)
+    recorder = Recorder()
+    progress = Progress(quiet=quiet)
+    observer = Fanout(recorder, writer, progress)
+    solve = _solver_fn(kind)
+    kwargs: dict[str, Any] = {}
+    if kind == "gap":
+        kwargs.update(_gap_restart_kwargs(case, out, resume))
+    t0 = time.perf_counter()
+    try:
+        final = solve(case, observer, **kwargs)
+    except RunFailure as failure:
+        observer.fail(failure)
+        raise
+    except KeyboardInterrupt:
+        observer.fail(RunFailure("interrupted by the user", kind="interrupted"))
+        raise
+    stats = dict(final.stats)
+    stats.setdefault("wall_time_s", time.perf_counter() - t0)
+    final = Final(final.final, final.energy, stats, final.extra)
+    analysis = run_analysis(case, recorder.frames) if recorder.frames else {}
+    writer.summary_extra["analysis"] = analysis
+    writer.summary_extra["solver"] = kind
+    for key, value in final.extra.items():
+        writer.summary_extra.setdefault(key, value)
+    observer.finish(final)
+    want_plots = case.output.plots if plots is None else plots
+    if want_plots:
+        _plot(out)
+    return writer.summary
+
+
+def _plot(out: Path) -> None:
+    try:
+        from tegap.plots import plot_run
+
+        plot_run(out)
+    except Exception as exc:  # a figure must never turn a finished run into a failure
+        log.warning("figures for %s were not drawn: %s", out, exc)
+
+
+def _gap_restart_kwargs(case: Case, out: Path, resume: bool) -> dict:
+    """Checkpoint writer and, with --resume, the restart state of an interrupted gap run."""
+    from tegap.io.checkpoint import read_checkpoint, write_checkpoint
+
+    path = out / "checkpoint.npz"
+    kwargs: dict[str, Any] = {}
+    if case.output.checkpoint:
+
+        def checkpoint(t, y, yp, meta=None):
+            write_checkpoint(path, t, y, yp, meta or {})
+
+        kwargs["checkpoint"] = checkpoint
+    if resume and path.exists():
+        ck = read_checkpoint(path)
+        kwargs["restart"] = (ck["t"], ck["y"], ck["yp"])
+    return kwargs

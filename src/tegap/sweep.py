@@ -1,0 +1,350 @@
+"""Parameter sweeps: serial, local processes, or a Dask `distributed` cluster — same `sweep.csv` from all.
+
+A sweep is a list of points (key paths → values, cartesian product or zip); each point is a whole case run
+into its own folder `point_NNN/`. A failing point is recorded (status, reason) and never stops the others;
+`--resume` skips points whose folder already holds a finished summary of the same resolved case.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import copy
+import itertools
+import json
+import logging
+import os
+import sys
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from tegap.config import Case, case_from_dict, dump_case
+from tegap.config.load import apply_override
+from tegap.errors import CaseError
+
+log = logging.getLogger(__name__)
+
+# Columns of sweep.csv that would differ between identical runs: never written.
+_NONDETERMINISTIC = ("stats.wall_time_s",)
+
+
+@dataclass(frozen=True)
+class SweepPoint:
+    """One point: its index, the swept values, and the full raw case with them applied."""
+
+    index: int
+    values: tuple[tuple[str, Any], ...]
+    raw: dict
+    source: str | None
+
+    @property
+    def folder(self) -> str:
+        return f"point_{self.index:03d}"
+
+    def case(self) -> Case:
+        return case_from_dict(self.raw, source=self.source)
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    out_dir: Path
+    rows: tuple[dict, ...]
+
+    @property
+    def all_ok(self) -> bool:
+        return all(r.get("status") == "ok" for r in self.rows)
+
+
+def parse_param(text: str) -> tuple[str, tuple[Any, ...]]:
+    """'drive.value=10,20,40' → ('drive.value', (10, 20, 40)); values parsed as YAML scalars."""
+    if "=" not in text:
+        raise CaseError(
+            "--param must read key.path=v1,v2,...", path="--param", value=text, has_value=True
+        )
+    key, _, rhs = text.partition("=")
+    items = [s.strip() for s in rhs.split(",") if s.strip()]
+    if not key.strip() or not items:
+        raise CaseError(
+            "--param needs a key path and at least one value",
+            path="--param",
+            value=text,
+            has_value=True,
+        )
+    return key.strip(), tuple(yaml.safe_load(s) for s in items)
+
+
+def sweep_points(
+    case: Case,
+    raw: dict,
+    overrides: Sequence[str] = (),
+    params: Sequence[str] = (),
+    zipped: bool = False,
+    source: str | None = None,
+) -> list[SweepPoint]:
+    """All points of the sweep in `case.sweep` plus `--param` values; every point is validated now, so a
+    bad value exits with code 2 before anything runs."""
+    from tegap.config.load import parse_override
+
+    swept: list[tuple[str, tuple[Any, ...]]] = []
+    if case.sweep is not None:
+        swept += list(case.sweep.params)
+        zipped = zipped or case.sweep.zip
+    swept += [parse_param(p) for p in params]
+    if not swept:
+        raise CaseError("nothing to sweep", file=source)
+    keys = [k for k, _ in swept]
+    if zipped:
+        if len({len(v) for _, v in swept}) > 1:
+            raise CaseError("zipped sweep lists must have equal lengths", file=source, path="sweep")
+        combos: Iterable[tuple] = zip(*[v for _, v in swept], strict=True)
+    else:
+        combos = itertools.product(*[v for _, v in swept])
+    base = copy.deepcopy(raw)
+    base.pop("sweep", None)
+    for text in overrides:
+        key, value = parse_override(text)
+        apply_override(base, key, value)
+    points = []
+    for i, combo in enumerate(combos):
+        point_raw = copy.deepcopy(base)
+        for key, value in zip(keys, combo, strict=True):
+            try:
+                apply_override(point_raw, key, value)
+            except CaseError as exc:
+                raise exc.with_file(source or "<case>") from None
+        pt = SweepPoint(i, tuple(zip(keys, combo, strict=True)), point_raw, source)
+        try:
+            pt.case()
+        except CaseError as exc:
+            exc.reason = f"sweep point {i} ({_label(pt)}): {exc.reason}"
+            exc.args = (exc.render(),)
+            raise
+        points.append(pt)
+    return points
+
+
+def _label(pt: SweepPoint) -> str:
+    return ", ".join(f"{k}={v}" for k, v in pt.values)
+
+
+def run_point(point: SweepPoint, out_dir: str, plots: bool = True) -> dict:
+    """Run one point into `out_dir/point_NNN` (a top-level function so workers can unpickle it).
+    Never raises: a failure comes back as {"status": "failed", "reason": ...}."""
+    from tegap.errors import RunFailure
+    from tegap.run import run_case
+
+    folder = Path(out_dir) / point.folder
+    try:
+        return run_case(point.case(), folder, quiet=True, plots=plots)
+    except RunFailure as exc:
+        summary = _read_summary(folder) or {}
+        summary.setdefault("status", "failed")
+        summary.setdefault("reason", str(exc))
+        return summary
+    except Exception as exc:  # a point's internal error must not stop the sweep
+        return {"status": "failed", "reason": f"{type(exc).__name__}: {exc}"}
+
+
+def _read_summary(folder: Path) -> dict | None:
+    try:
+        return json.loads((folder / "summary.json").read_text())
+    except (OSError, ValueError):
+        return None
+
+
+def _finished(point: SweepPoint, out_dir: Path) -> dict | None:
+    """The point's summary if it finished with the same resolved case (for --resume)."""
+    from tegap import __version__
+
+    folder = out_dir / point.folder
+    summary = _read_summary(folder)
+    if not summary or summary.get("status") != "ok":
+        return None
+    try:
+        same = (folder / "case.yaml").read_text() == dump_case(point.case(), __version__)
+    except OSError:
+        return None
+    return summary if same else None
+
+
+def flatten(summary: dict) -> dict[str, Any]:
+    """The scalar results of a summary as 'section.key' columns (final, analysis, energy, stats)."""
+    out: dict[str, Any] = {}
+
+    def walk(prefix: str, node: Any) -> None:
+        if isinstance(node, dict):
+            for k, v in node.items():
+                walk(f"{prefix}.{k}" if prefix else str(k), v)
+        elif isinstance(node, (int, float)) and not isinstance(node, bool):
+            out[prefix] = node
+
+    for section in ("final", "analysis", "energy", "stats"):
+        walk(section, summary.get(section, {}))
+    for key in _NONDETERMINISTIC:
+        out.pop(key, None)
+    return out
+
+
+def _row(point: SweepPoint, summary: dict) -> dict:
+    row: dict[str, Any] = {"index": point.index, "folder": point.folder}
+    row.update({k: v for k, v in point.values})
+    row["status"] = summary.get("status", "failed")
+    row["reason"] = summary.get("reason", "")
+    row.update(flatten(summary))
+    return row
+
+
+def write_sweep_csv(path: Path, rows: Sequence[dict]) -> None:
+    """One row per point, sorted by index; columns: index, folder, swept keys, status, reason, results."""
+    from tegap.io.atomic import atomic_write_text
+
+    rows = sorted(rows, key=lambda r: r["index"])
+    cols: list[str] = []
+    for r in rows:
+        for k in r:
+            if k not in cols:
+                cols.append(k)
+    head = [c for c in cols if not _is_result(c)]
+    cols = head + sorted(c for c in cols if _is_result(c))
+
+    def fmt(v: Any) -> str:
+        if v is None:
+            return ""
+        if isinstance(v, float):
+            return repr(v)
+        text = str(v)
+        return '"' + text.replace('"', '""') + '"' if ("," in text or '"' in text) else text
+
+    lines = [",".join(cols)] + [",".join(fmt(r.get(c)) for c in cols) for r in rows]
+    atomic_write_text(path, "\n".join(lines) + "\n")
+
+
+def _is_result(col: str) -> bool:
+    return col.split(".", 1)[0] in ("final", "analysis", "energy", "stats")
+
+
+class _Bar:
+    def __init__(self, total: int, quiet: bool) -> None:
+        self.total, self.done, self.quiet = total, 0, quiet
+        self.tty = sys.stderr.isatty()
+
+    def tick(self, label: str) -> None:
+        self.done += 1
+        if self.quiet:
+            return
+        if self.tty:
+            n = int(30 * self.done / max(self.total, 1))
+            sys.stderr.write(
+                f"\rsweep [{'#' * n}{'.' * (30 - n)}] {self.done}/{self.total} {label}"
+            )
+            if self.done == self.total:
+                sys.stderr.write("\n")
+        else:
+            sys.stderr.write(f"sweep: {self.done}/{self.total} points done ({label})\n")
+        sys.stderr.flush()
+
+
+def _executor(workers: int | None, scheduler: str | None):
+    """(submit, close): a callable that submits run_point and returns a concurrent future."""
+    if scheduler:
+        try:
+            from distributed import Client, LocalCluster
+        except ImportError:
+            raise CaseError(
+                "--scheduler needs Dask distributed: pip install 'tegap[dask]'", path="--scheduler"
+            ) from None
+        if scheduler == "local":
+            cluster = LocalCluster(
+                n_workers=workers or os.cpu_count() or 1,
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=None,
+                host="127.0.0.1",
+            )
+            client = Client(cluster)
+        else:
+            cluster = None
+            client = Client(scheduler)
+
+        def submit(fn: Callable, *args: Any):
+            return client.submit(fn, *args, pure=False)
+
+        def close() -> None:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+
+        return submit, close, "dask"
+    n = workers if workers is not None else (os.cpu_count() or 1)
+    if n <= 1:
+        return None, lambda: None, "serial"
+    pool = cf.ProcessPoolExecutor(max_workers=n)
+    return pool.submit, lambda: pool.shutdown(wait=True, cancel_futures=True), "processes"
+
+
+def run_sweep(
+    points: Sequence[SweepPoint],
+    out_dir: str | Path,
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    resume: bool = False,
+    quiet: bool = False,
+    plots: bool = True,
+) -> SweepResult:
+    """Run every point (skipping finished ones with `resume`), write `sweep.csv` as points finish and
+    the sweep figures at the end."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    rows: dict[int, dict] = {}
+    todo = []
+    for pt in points:
+        done = _finished(pt, out) if resume else None
+        if done is not None:
+            rows[pt.index] = _row(pt, done)
+        else:
+            todo.append(pt)
+    if resume:
+        log.info("resume: %d of %d points already finished", len(rows), len(points))
+    bar = _Bar(len(todo), quiet)
+    submit, close, kind = _executor(workers, scheduler)
+    try:
+        if submit is None:
+            for pt in todo:
+                rows[pt.index] = _row(pt, run_point(pt, str(out), plots))
+                write_sweep_csv(out / "sweep.csv", list(rows.values()))
+                bar.tick(_label(pt))
+        else:
+            futures = {submit(run_point, pt, str(out), plots): pt for pt in todo}
+            for fut in _as_completed(futures, kind):
+                pt = futures[fut]
+                try:
+                    summary = fut.result()
+                except Exception as exc:  # a worker that died
+                    summary = {"status": "failed", "reason": f"worker failed: {exc}"}
+                rows[pt.index] = _row(pt, summary)
+                write_sweep_csv(out / "sweep.csv", list(rows.values()))
+                bar.tick(_label(pt))
+    finally:
+        close()
+    if rows:
+        write_sweep_csv(out / "sweep.csv", list(rows.values()))
+    if plots and rows:
+        try:
+            from tegap.plots import plot_sweep
+
+            plot_sweep(out)
+        except Exception as exc:
+            log.warning("sweep figures were not drawn: %s", exc)
+    return SweepResult(out, tuple(rows[i] for i in sorted(rows)))
+
+
+def _as_completed(futures: dict, kind: str):
+    if kind == "dask":
+        from distributed import as_completed
+
+        return as_completed(list(futures))
+    return cf.as_completed(futures)

@@ -265,7 +265,7 @@ def test_override_uses_same_checks(tmp_path):
     assert load_case(path, ["material.K=5"]).material.K == 5.0
     with pytest.raises(CaseError, match=r"material\.Kk: unknown key.*did you mean 'K'"):
         load_case(path, ["material.Kk=5"])
-    with pytest.raises(CaseError, match="key.path=value"):
+    with pytest.raises(CaseError, match=r"key\.path=value"):
         load_case(path, ["material.K"])
     with pytest.raises(CaseError, match="not a mapping"):
         load_case(path, ["material.K.x=1"])
@@ -282,7 +282,7 @@ def test_yaml_syntax_error_has_line_and_column(tmp_path):
 def test_empty_or_non_mapping_file(tmp_path, content):
     path = tmp_path / "c.yaml"
     path.write_text(content)
-    with pytest.raises(CaseError, match="c.yaml"):
+    with pytest.raises(CaseError, match=r"c\.yaml"):
         load_case(path)
 
 

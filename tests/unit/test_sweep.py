@@ -1,0 +1,98 @@
+"""Sweeps give the same sweep.csv serially, in local processes and on a Dask LocalCluster; a failing
+point is recorded without stopping the others; --resume computes only the missing points."""
+
+from __future__ import annotations
+
+import copy
+import csv
+import os
+
+import pytest
+
+from tegap.config import case_from_dict
+from tegap.sweep import parse_param, run_sweep, sweep_points
+
+RAW = {
+    "name": "sweep-polymer",
+    "material": {
+        "K": 1.0,
+        "eta": 0.01,
+        "relaxation": {"law": "constant", "tau": 1.0},
+        "meso": {"r_m": 1.0},
+    },
+    "drive": {"control": "rate", "value": 0.1},
+    "time": {"t_end": 2.0},
+    "output": {"times": {"count": 4}, "plots": False},
+    "sweep": {"drive.value": [0.1, 0.2, 0.4], "material.relaxation.tau": [0.5, 1.0]},
+}
+
+
+def _points(raw=RAW, params=()):
+    case = case_from_dict(raw)
+    return sweep_points(case, raw, (), params)
+
+
+def _read(path):
+    with open(path) as fh:
+        return list(csv.DictReader(fh))
+
+
+def test_points_product_and_zip():
+    pts = _points()
+    assert len(pts) == 6
+    assert pts[1].values == (("drive.value", 0.1), ("material.relaxation.tau", 1.0))
+    raw = copy.deepcopy(RAW)
+    raw["sweep"]["zip"] = True
+    raw["sweep"]["material.relaxation.tau"] = [0.5, 1.0, 2.0]
+    zipped = _points(raw)
+    assert [p.values[1][1] for p in zipped] == [0.5, 1.0, 2.0]
+    assert parse_param("gap.L=1,2.5") == ("gap.L", (1, 2.5))
+
+
+def test_serial_processes_and_dask_agree(tmp_path):
+    pytest.importorskip("distributed")
+    pts = _points()
+    serial = run_sweep(pts, tmp_path / "serial", workers=1, quiet=True, plots=False)
+    procs = run_sweep(pts, tmp_path / "procs", workers=2, quiet=True, plots=False)
+    dask = run_sweep(pts, tmp_path / "dask", workers=2, scheduler="local", quiet=True, plots=False)
+    assert serial.all_ok and procs.all_ok and dask.all_ok
+    a = (tmp_path / "serial" / "sweep.csv").read_text()
+    assert a == (tmp_path / "procs" / "sweep.csv").read_text()
+    assert a == (tmp_path / "dask" / "sweep.csv").read_text()
+    rows = _read(tmp_path / "serial" / "sweep.csv")
+    assert len(rows) == 6
+    # each point's own summary: stress after 2 s of a polymer start-up from rest, Eq. (13)
+    import math
+
+    for r in rows:
+        gd, tau = float(r["drive.value"]), float(r["material.relaxation.tau"])
+        eps = gd * tau * (1 - math.exp(-2.0 / tau))
+        assert float(r["final.eps_e"]) == pytest.approx(eps, rel=1e-6)
+
+
+def test_failing_point_is_recorded_and_others_finish(tmp_path):
+    raw = copy.deepcopy(RAW)
+    raw["sweep"] = {"time.max_steps": [100000, 1, 100000]}
+    pts = _points(raw)
+    res = run_sweep(pts, tmp_path, workers=1, quiet=True, plots=False)
+    status = [r["status"] for r in res.rows]
+    assert status == ["ok", "failed", "ok"]
+    rows = _read(tmp_path / "sweep.csv")
+    assert rows[1]["status"] == "failed" and rows[1]["reason"]
+    assert (tmp_path / "point_002" / "summary.json").exists()
+
+
+def test_resume_computes_only_missing_points(tmp_path):
+    pts = _points()
+    run_sweep(pts, tmp_path, workers=1, quiet=True, plots=False)
+    before = (tmp_path / "sweep.csv").read_text()
+    stamps = {p.folder: os.stat(tmp_path / p.folder / "summary.json").st_mtime_ns for p in pts}
+    # an interrupted sweep: point 3 never finished
+    (tmp_path / "point_003" / "summary.json").unlink()
+    run_sweep(pts, tmp_path, workers=1, resume=True, quiet=True, plots=False)
+    for p in pts:
+        now = os.stat(tmp_path / p.folder / "summary.json").st_mtime_ns
+        if p.folder != "point_003":
+            assert now == stamps[p.folder], f"{p.folder} was recomputed"
+    assert (tmp_path / "point_003" / "summary.json").exists()
+    assert (tmp_path / "sweep.csv").read_text() == before

@@ -17,6 +17,8 @@ def test_round_trip(tmp_path, rng):
     np.testing.assert_array_equal(c.yp, yp)
     assert c.meta == {"index": 3, "case": "x", "bad": None}
     t, y2, yp2, meta = c  # unpackable
+    assert t == c["t"] == c[0] and c["meta"] is meta
+    np.testing.assert_array_equal(c["yp"], yp)
     assert [q.name for q in tmp_path.iterdir()] == ["checkpoint.npz"]
 
 

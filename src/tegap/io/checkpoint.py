@@ -17,10 +17,17 @@ FORMAT_VERSION = 1
 
 
 class Checkpoint(NamedTuple):
+    """A restart state; unpack as `t, y, yp, meta = ck`, or index by name (`ck["t"]`, `ck.y`)."""
+
     t: float
     y: np.ndarray
     yp: np.ndarray | None
     meta: dict[str, Any]
+
+    def __getitem__(self, key: Any) -> Any:  # type: ignore[override]
+        if isinstance(key, str):
+            return getattr(self, key)
+        return tuple.__getitem__(self, key)
 
 
 def write_checkpoint(

@@ -1,0 +1,167 @@
+"""Figures of gap runs: profiles at several output times, space–time maps of γ̇ and T_m, and the wall
+histories (stress, velocity, apparent rate, band width)."""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib import colormaps
+from matplotlib.cm import ScalarMappable
+from matplotlib.colors import LogNorm, Normalize
+
+from tegap.plots.common import finite, get, label, new_figure, save, spans_decades, title
+from tegap.results import Frame
+
+log = logging.getLogger(__name__)
+
+PROFILE_FIELDS = ("v", "gamma_dot", "T_m", "eps_e")
+MAP_FIELDS = ("gamma_dot", "T_m")
+MAX_PROFILES = 7
+
+
+def pick_frames(frames: Sequence[Frame], n: int = MAX_PROFILES) -> list[Frame]:
+    """Up to `n` frames spread over the run (log-spaced in index when the times are log-spaced)."""
+    if len(frames) <= n:
+        return list(frames)
+    t = np.array([f.t for f in frames])
+    if spans_decades(t[t > 0], 2.0):
+        targets = np.geomspace(t[t > 0].min(), t.max(), n - 1)
+        idx = {0} | {int(np.argmin(np.abs(t - x))) for x in targets}
+    else:
+        idx = {int(round(i)) for i in np.linspace(0, len(frames) - 1, n)}
+    return [frames[i] for i in sorted(idx)]
+
+
+def _field(f: Frame, name: str) -> np.ndarray | None:
+    a = f.point_data.get(name)
+    return None if a is None else np.asarray(a, dtype=float)
+
+
+def plot_profiles(
+    frames: Sequence[Frame], case: Mapping[str, Any] | None, name: str, out: Path
+) -> Path:
+    """v, γ̇, T_m, εₑ across the gap at several output times (colour = time)."""
+    chosen = pick_frames(frames)
+    fig, axes = new_figure(2, 2, size=(11.0, 8.0))
+    cmap = colormaps["viridis"]
+    times = np.array([f.t for f in chosen])
+    norm = Normalize(
+        vmin=times.min(), vmax=times.max() if times.max() > times.min() else times.min() + 1
+    )
+    for ax, fld in zip(axes.ravel(), PROFILE_FIELDS):
+        drawn = False
+        for f in chosen:
+            a = _field(f, fld)
+            if a is None or f.y_nodes is None:
+                continue
+            ax.plot(f.y_nodes, a, lw=1.3, color=cmap(norm(f.t)), label=f"t = {f.t:.4g}")
+            drawn = True
+        if not drawn:
+            ax.text(0.5, 0.5, f"no {fld} in the frames", ha="center", transform=ax.transAxes)
+        ax.set_xlabel(label("y"))
+        ax.set_ylabel(label(fld))
+        ax.grid(alpha=0.3)
+    axes[0, 0].legend(fontsize=7, ncol=2)
+    fig.colorbar(
+        ScalarMappable(norm=norm, cmap=cmap),
+        ax=axes[:, 1].tolist(),
+        label=label("t"),
+    )
+    fig.suptitle(title(case, name, "Profiles across the gap"))
+    return save(fig, out)
+
+
+def _space_time(
+    frames: Sequence[Frame], fld: str
+) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """(y, t, values[t, y]) on the first frame's nodes (other meshes interpolated onto it)."""
+    rows, times = [], []
+    y0 = None
+    for f in frames:
+        a = _field(f, fld)
+        if a is None or f.y_nodes is None:
+            continue
+        y = np.asarray(f.y_nodes, dtype=float)
+        if y0 is None:
+            y0 = y
+        rows.append(a if y.shape == y0.shape and np.array_equal(y, y0) else np.interp(y0, y, a))
+        times.append(f.t)
+    if y0 is None:
+        return None
+    return y0, np.array(times), np.vstack(rows)
+
+
+def plot_space_time(
+    frames: Sequence[Frame], case: Mapping[str, Any] | None, name: str, out: Path
+) -> Path:
+    """pcolormesh maps of γ̇(y, t) and T_m(y, t) (log colour scale when positive over decades)."""
+    fig, axes = new_figure(1, len(MAP_FIELDS), size=(11.0, 4.8))
+    for ax, fld in zip(axes.ravel(), MAP_FIELDS):
+        st = _space_time(frames, fld)
+        if st is None:
+            ax.text(0.5, 0.5, f"no {fld} in the frames", ha="center", transform=ax.transAxes)
+            continue
+        y, t, z = st
+        z = np.where(np.isfinite(z), z, np.nan)
+        zf = z[np.isfinite(z)]
+        norm = None
+        if zf.size and np.all(zf >= 0) and zf.max() > 0:
+            pos = zf[zf > 0]
+            if pos.size and spans_decades(pos, 3.0):
+                norm = LogNorm(vmin=max(pos.min(), zf.max() * 1e-6), vmax=zf.max())
+                z = np.where(z > 0, z, np.nan)
+        mesh = ax.pcolormesh(y, t, z, shading="nearest", cmap="magma", norm=norm)
+        fig.colorbar(mesh, ax=ax, label=label(fld))
+        if t.size > 2 and t[0] >= 0 and spans_decades(t[t > 0], 2.0) and np.all(np.diff(t) > 0):
+            ax.set_yscale("symlog", linthresh=float(t[t > 0].min()))
+        ax.set_xlabel(label("y"))
+        ax.set_ylabel(label("t"))
+        ax.set_title(f"{fld}(y, t)")
+    fig.suptitle(title(case, name, "Space–time maps"))
+    return save(fig, out)
+
+
+def plot_wall(
+    h: Mapping[str, np.ndarray], case: Mapping[str, Any] | None, name: str, out: Path
+) -> Path:
+    """Wall stress, wall velocity (and apparent rate, band width when present) against time."""
+    cols = [c for c in ("wall_stress", "wall_velocity", "apparent_rate", "band_width") if c in h]
+    cols = [c for c in cols if finite(h[c]).any()] or cols[:2]
+    n = max(len(cols), 1)
+    fig, axes = new_figure(n, 1, size=(7.5, 2.6 * n + 0.8))
+    t = h["t"]
+    for ax, c in zip(axes.ravel(), cols):
+        m = finite(t, h[c])
+        ax.plot(t[m], h[c][m], lw=1.5)
+        ax.set_ylabel(label(c))
+        ax.grid(alpha=0.3)
+        if spans_decades(t[t > 0], 2.0):
+            ax.set_xscale("log")
+    axes[-1, 0].set_xlabel(label("t"))
+    control = get(case, "drive.control", "rate")
+    fig.suptitle(title(case, name, f"Wall histories ({control} control)"))
+    return save(fig, out)
+
+
+def plot_gap(
+    h: Mapping[str, np.ndarray] | None,
+    frames: Sequence[Frame],
+    case: Mapping[str, Any] | None,
+    name: str,
+    fig_dir: Path,
+) -> list[Path]:
+    """All gap-run figures into `fig_dir` (profile figures only when frames with profiles exist)."""
+    files = []
+    with_profiles = [f for f in frames if f.y_nodes is not None and f.point_data]
+    if with_profiles:
+        files.append(plot_profiles(with_profiles, case, name, fig_dir / "profiles.png"))
+        files.append(plot_space_time(with_profiles, case, name, fig_dir / "space_time.png"))
+    else:
+        log.info("%s: no profiles (VTU off and no frames given): wall histories only", name)
+    if h is not None and "t" in h and h["t"].size:
+        files.append(plot_wall(h, case, name, fig_dir / "wall.png"))
+    return files

@@ -1,0 +1,118 @@
+"""Sweep figures from `sweep.csv`: every scalar result against the swept parameter, one PNG per
+summary section (`figures/sweep_final.png`, `sweep_analysis.png`, ...)."""
+
+from __future__ import annotations
+
+import csv
+import logging
+import math
+import os
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from tegap.plots.common import new_figure, save, set_log_if_positive, spans_decades
+
+log = logging.getLogger(__name__)
+
+SECTIONS = ("final", "analysis", "energy", "stats")
+_META = ("index", "folder", "status", "reason")
+_SKIP = ("stats.wall_time_s",)
+MAX_PANELS = 12
+
+
+def _num(text: str) -> float:
+    try:
+        return float(text)
+    except (TypeError, ValueError):
+        return math.nan
+
+
+def read_sweep(path: str | os.PathLike[str]) -> tuple[list[str], list[dict[str, str]]]:
+    """Header and rows (as text) of a sweep.csv."""
+    with open(path, newline="", encoding="utf-8") as fh:
+        reader = csv.DictReader(fh)
+        rows = list(reader)
+        return list(reader.fieldnames or []), rows
+
+
+def swept_params(header: Sequence[str]) -> list[str]:
+    """The swept key paths: the columns that are neither bookkeeping nor results."""
+    return [c for c in header if c not in _META and c.split(".", 1)[0] not in SECTIONS]
+
+
+def _x_values(rows: list[dict[str, str]], param: str) -> tuple[np.ndarray, list[str] | None]:
+    """Numeric x, or positions 0..n-1 with tick labels for a categorical parameter."""
+    raw = [r.get(param, "") for r in rows]
+    x = np.array([_num(v) for v in raw])
+    if np.all(np.isfinite(x)):
+        return x, None
+    cats = list(dict.fromkeys(raw))
+    return np.array([float(cats.index(v)) for v in raw]), cats
+
+
+def _pretty(col: str) -> str:
+    return col.split(".", 1)[1] if "." in col else col
+
+
+def plot_sweep(sweep_dir: str | os.PathLike[str]) -> list[Path]:
+    """Draw `sweep_dir/figures/sweep_<section>.png` from `sweep_dir/sweep.csv`; returns the files."""
+    d = Path(sweep_dir)
+    header, rows = read_sweep(d / "sweep.csv")
+    params = swept_params(header)
+    if not rows or not params:
+        log.warning("%s: no rows or no swept parameter, no sweep figures", d)
+        return []
+    ok = [r for r in rows if r.get("status", "ok") == "ok"]
+    n_failed = len(rows) - len(ok)
+    xparam, others = params[0], params[1:]
+    groups: dict[tuple[str, ...], list[dict[str, str]]] = {}
+    for r in ok:
+        groups.setdefault(tuple(r.get(p, "") for p in others), []).append(r)
+    files: list[Path] = []
+    for section in SECTIONS:
+        cols = [
+            c
+            for c in header
+            if c.startswith(section + ".")
+            and c not in _SKIP
+            and any(math.isfinite(_num(r.get(c, ""))) for r in ok)
+        ]
+        if not cols:
+            continue
+        if len(cols) > MAX_PANELS:
+            log.info("sweep %s: %d results, drawing the first %d", section, len(cols), MAX_PANELS)
+            cols = cols[:MAX_PANELS]
+        ncols = min(3, len(cols))
+        nrows = math.ceil(len(cols) / ncols)
+        fig, axes = new_figure(nrows, ncols, size=(4.6 * ncols + 0.6, 3.4 * nrows + 1.0))
+        for ax, col in zip(axes.ravel(), cols):
+            for key, grp in groups.items():
+                x, cats = _x_values(grp, xparam)
+                y = np.array([_num(r.get(col, "")) for r in grp])
+                order = np.argsort(x)
+                x, y = x[order], y[order]
+                m = np.isfinite(y)
+                lab = ", ".join(f"{p}={v}" for p, v in zip(others, key)) or None
+                ax.plot(x[m], y[m], "o-", ms=4, lw=1.3, label=lab)
+                if cats is not None:
+                    ax.set_xticks(range(len(cats)), cats, rotation=30)
+            all_x = np.array([_num(r.get(xparam, "")) for r in ok])
+            if spans_decades(all_x, 1.0):
+                ax.set_xscale("log")
+            all_y = np.array([_num(r.get(col, "")) for r in ok])
+            if spans_decades(all_y, 2.0):
+                set_log_if_positive(ax, "y", all_y)
+            ax.set_xlabel(f"{xparam} (swept)")
+            ax.set_ylabel(f"{_pretty(col)} (dimensionless)")
+            ax.set_title(col, fontsize=9)
+            ax.grid(alpha=0.3, which="both")
+            if others:
+                ax.legend(fontsize=7)
+        for ax in axes.ravel()[len(cols) :]:
+            ax.set_visible(False)
+        note = f", {n_failed} failed point(s) not shown" if n_failed else ""
+        fig.suptitle(f"Sweep {d.name}: {section} results vs {xparam} ({len(ok)} points{note})")
+        files.append(save(fig, d / "figures" / f"sweep_{section}.png"))
+    return files

@@ -217,3 +217,22 @@ def test_titles_name_the_paper_figure():
         title({"description": "see Fig. 3"}, "x", "Flow curve") == "Flow curve — x (paper Fig. 3)"
     )
     assert title(None, "x", "Maps") == "Maps — x"
+
+
+def test_failed_short_run_still_plots(tmp_path):
+    case = case_from_dict(
+        {"name": "short", "material": MATERIAL, "drive": {"value": 1.0}, "time": {"t_end": 1.0}}
+    )
+    obs = OutputObserver(tmp_path, case)
+    obs.start(RunMeta(case, "uniform", UNIFORM_COLUMNS))
+    obs.frame(Frame(t=0.0, scalars=dict.fromkeys(UNIFORM_COLUMNS, 0.0)))
+    obs.fail(RuntimeError("diverged"))
+    files = plot_run(tmp_path)
+    assert sorted(f.name for f in files) == ["histories.png", "rate.png"]
+    for f in files:
+        assert f.stat().st_size > 5000
+
+
+def test_nothing_to_plot(tmp_path):
+    assert plot_run(tmp_path) == []
+    assert not (tmp_path / "figures").exists()

@@ -21,6 +21,7 @@ log = logging.getLogger(__name__)
 PROFILE_FIELDS = ("v", "gamma_dot", "T_m", "eps_e")
 MAP_FIELDS = ("gamma_dot", "T_m")
 MAX_PROFILES = 7
+SYMBOLS = {"gamma_dot": "γ̇", "T_m": "T_m", "theta": "θ", "eps_e": "εₑ", "v": "v"}
 
 
 def pick_frames(frames: Sequence[Frame], n: int = MAX_PROFILES) -> list[Frame]:
@@ -120,7 +121,7 @@ def plot_space_time(
             ax.set_yscale("symlog", linthresh=float(t[t > 0].min()))
         ax.set_xlabel(label("y"))
         ax.set_ylabel(label("t"))
-        ax.set_title(f"{fld}(y, t)")
+        ax.set_title(f"{SYMBOLS.get(fld, fld)}(y, t)")
     fig.suptitle(title(case, name, "Space–time maps"))
     return save(fig, out)
 

@@ -12,7 +12,14 @@ from pathlib import Path
 
 import numpy as np
 
-from tegap.plots.common import new_figure, save, set_log_if_positive, spans_decades
+from tegap.plots.common import (
+    LABELS,
+    UNITLESS,
+    new_figure,
+    save,
+    set_log_if_positive,
+    spans_decades,
+)
 
 log = logging.getLogger(__name__)
 
@@ -52,8 +59,14 @@ def _x_values(rows: list[dict[str, str]], param: str) -> tuple[np.ndarray, list[
     return np.array([float(cats.index(v)) for v in raw]), cats
 
 
-def _pretty(col: str) -> str:
-    return col.split(".", 1)[1] if "." in col else col
+def _ylabel(col: str) -> str:
+    """'final.wall_stress' → the field label with units; unknown names → 'name (dimensionless)'."""
+    last = col.rsplit(".", 1)[-1]
+    if last in LABELS:
+        return LABELS[last]
+    if col.startswith("stats."):
+        return last
+    return f"{last} {UNITLESS}"
 
 
 def plot_sweep(sweep_dir: str | os.PathLike[str]) -> list[Path]:
@@ -79,6 +92,10 @@ def plot_sweep(sweep_dir: str | os.PathLike[str]) -> list[Path]:
             and c not in _SKIP
             and any(math.isfinite(_num(r.get(c, ""))) for r in ok)
         ]
+        constant = [c for c in cols if len({_num(r.get(c, "")) for r in ok}) == 1]
+        if constant and len(constant) < len(cols):
+            log.debug("sweep %s: constant results not drawn: %s", section, constant)
+            cols = [c for c in cols if c not in constant]
         if not cols:
             continue
         if len(cols) > MAX_PANELS:
@@ -105,7 +122,7 @@ def plot_sweep(sweep_dir: str | os.PathLike[str]) -> list[Path]:
             if spans_decades(all_y, 2.0):
                 set_log_if_positive(ax, "y", all_y)
             ax.set_xlabel(f"{xparam} (swept)")
-            ax.set_ylabel(f"{_pretty(col)} (dimensionless)")
+            ax.set_ylabel(_ylabel(col))
             ax.set_title(col, fontsize=9)
             ax.grid(alpha=0.3, which="both")
             if others:

@@ -117,29 +117,29 @@ def plot_main_curve(
 
 
 def _plateau(case: Mapping[str, Any] | None, h: Mapping[str, np.ndarray]) -> tuple[float, str]:
-    """Kε^c and how it was obtained (closed form when the law gives one, else from the data)."""
+    """Kεᶜ and how it was obtained (closed form when the law gives one, else from the data)."""
     K = float(get(case, "material.K", 1.0))
     law = get(case, "material.relaxation.law")
     corot = bool(get(case, "material.corotational", False))
     if corot and law == "constant":
-        return K / 4.0, "Kε^c, ε^c = 1/4"
+        return K / 4.0, "Kεᶜ, εᶜ = 1/4"
     if not corot and law in ("hybrid", "herschel_bulkley"):
         lam, f = get(case, "material.relaxation.lambda1"), get(case, "material.meso.f", 1.0)
         if lam:
-            return K / (float(f) * float(lam)), "Kε^c, ε^c = 1/(fλ₁)"
+            return K / (float(f) * float(lam)), "Kεᶜ, εᶜ = 1/(fλ₁)"
     if "eps_e" in h and h["eps_e"].size:
         e = np.abs(h["eps_e"][finite(h["eps_e"])])
         if e.size:
             gd = np.abs(h["gamma_dot"][finite(h["eps_e"])])
             ec = float(e.max() if corot else e[np.argmax(gd)])
-            return K * ec, f"Kε^c, ε^c ≈ {ec:.3g} (data)"
+            return K * ec, f"Kεᶜ, εᶜ ≈ {ec:.3g} (data)"
     return float("nan"), ""
 
 
 def plot_flow_curve(
     h: Mapping[str, np.ndarray], case: Mapping[str, Any] | None, name: str, out: Path
 ) -> Path:
-    """log–log σ vs γ̇ with the Newtonian asymptotes ηγ̇ (and (Kτ+η)γ̇ for a constant τ) and Kε^c."""
+    """log–log σ vs γ̇ with the Newtonian asymptotes ηγ̇ (and (Kτ+η)γ̇ for a constant τ) and Kεᶜ."""
     gd, sig = np.abs(h["gamma_dot"]), np.abs(h["sigma"])
     m = finite(gd, sig) & (gd > 0) & (sig > 0)
     order = np.argsort(gd[m])

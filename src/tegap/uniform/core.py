@@ -1,0 +1,188 @@
+"""`solve(case, observer)`: a uniform TE run (MODEL.md §3) on the ODE core.
+
+Rate control: γ̇(t) = DriveSignal(case.drive).value(t); stress control: σ = σ^e + ηγ̇ = Σ(t) (Eq. (1)).
+The run follows docs/ARCHITECTURE.md "Solver contract": `observer.start`, a Frame at every output time
+(interpolated by CVODE), integration restarted at every drive breakpoint, a `Final` with the energy
+budget of MODEL.md §2.7 (integrated as extra unknowns). Quartic elasticity (Eq. (19)) ends the run at
+the static yield event, leaving the yield circle of Eq. (18), recorded in `Final.extra["static_yield"]`.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time as _time
+
+import numpy as np
+
+from tegap.drive import DriveSignal, output_times, segments
+from tegap.errors import RunFailure
+from tegap.model import elasticity
+from tegap.model.material import MaterialModel
+from tegap.results import UNIFORM_COLUMNS, UNIFORM_EXTRA, Final, Frame, RunMeta
+from tegap.uniform.integrate import Stats, integrate_leg
+from tegap.uniform.steady import initial_state
+from tegap.uniform.system import UniformSystem
+
+log = logging.getLogger(__name__)
+
+COLUMNS = (*UNIFORM_COLUMNS, *UNIFORM_EXTRA, "gamma")
+
+
+class Budget:
+    """E(t) − E(0) − ∫(power in − dissipation + aging source) (docs/ARCHITECTURE.md)."""
+
+    def __init__(self, system: UniformSystem, y0: np.ndarray) -> None:
+        self.system = system
+        self.E0 = system.energy(system.decode(0.0, y0))
+
+    def terms(self, t: float, y: np.ndarray) -> dict:
+        sy, lay = self.system, self.system.lay
+        s = sy.decode(t, y)
+        q = {name: float(y[lay.quad(name)]) for name in ("work_in", "work_abs")}
+        for name in ("dissipated_elastic", "dissipated_meso", "heating_lost", "aging_source"):
+            q[name] = float(y[lay.quad(name)])
+        E = sy.energy(s)
+        diss = q["dissipated_elastic"] + q["dissipated_meso"] + q["heating_lost"]
+        res = E - self.E0 - (q["work_in"] - diss + q["aging_source"])
+        scale = max(abs(self.E0), abs(E), q["work_abs"], diss, abs(q["aging_source"]))
+        rel = abs(res) / scale if scale > 0 else 0.0
+        out = {k: v * sy.E_scale for k, v in q.items() if k != "work_abs"}
+        out.update(
+            residual=rel,
+            residual_abs=res * sy.E_scale,
+            energy_initial=self.E0 * sy.E_scale,
+            energy_final=E * sy.E_scale,
+        )
+        return out
+
+
+def frame_scalars(system: UniformSystem, t: float, y: np.ndarray, budget: Budget) -> dict:
+    """The history row of one output time (UNIFORM_COLUMNS + UNIFORM_EXTRA + total strain γ)."""
+    s = system.decode(t, y)
+    sig_e, sig_d = system.sigma_e(s)
+    sigma = s.sigma_drive if s.sigma_drive is not None else sig_e + system.eta * s.gamma_dot
+    return {
+        "t": float(t),
+        "gamma_dot": s.gamma_dot,
+        "sigma": float(sigma),
+        "eps_e": s.eps,
+        "eps_d": s.eps_d,
+        "T_m": math.sqrt(max(s.theta, 0.0)),
+        "theta": s.theta,
+        "sigma_e": sig_e,
+        "N1": float(elasticity.normal_stress_difference(sig_d)),
+        "energy_residual": budget.terms(t, y)["residual"],
+        "gamma": float(y[system.lay.quad("gamma")]),
+    }
+
+
+def make_system(case, drive: DriveSignal) -> UniformSystem:
+    mm = MaterialModel(case.material)
+    return UniformSystem(mm, drive, case.drive.control == "stress", E_scale=mm.K)
+
+
+def _reimpose_rate(system: UniformSystem, t: float, y: np.ndarray) -> np.ndarray:
+    """Stress control: γ̇ = (Σ(t⁺) − σ^e)/η at a leg start (ε, ε_d, T_m are continuous at a jump)."""
+    if not system.lay.stress:
+        return y
+    y = np.array(y, dtype=float)
+    s = system.decode(t, y)
+    y[system.lay.gd] = (float(system.drive.value(t)) - system.sigma_e(s)[0]) / system.eta
+    return y
+
+
+def _yield_event(system: UniformSystem, case):
+    e = case.material.elasticity
+    if e.law != "quartic":
+        return None
+    K1, K2 = case.material.K, e.K2
+
+    def margin(t: float, y: np.ndarray) -> float:
+        s = system.decode(t, y)
+        return float(elasticity.yield_margin(s.eps, s.eps_d_raw, K1, K2))
+
+    return margin
+
+
+def solve(case, observer) -> Final:
+    """Run a uniform case; see the module docstring. Returns `tegap.results.Final`."""
+    wall0 = _time.perf_counter()
+    drive = DriveSignal.from_config(case.drive)
+    system = make_system(case, drive)
+    observer.start(RunMeta(case, "uniform", COLUMNS))
+    t_out = output_times(case.output.times, case.time.t_end)
+    y = initial_state(case, system)
+    budget = Budget(system, y)
+    stats = Stats()
+    drift = [0.0]
+    event_fn = _yield_event(system, case)
+
+    def emit(t: float, yk: np.ndarray) -> None:
+        sc = frame_scalars(system, t, yk, budget)
+        if system.lay.stress:
+            d = abs(sc["sigma_e"] + system.eta * sc["gamma_dot"] - sc["sigma"])
+            drift[0] = max(drift[0], d / max(abs(sc["sigma"]), 1e-300))
+        observer.frame(Frame(t=float(t), scalars=sc))
+
+    legs = segments(t_out, drive.breakpoints(case.time.t_end))
+    y = _reimpose_rate(system, 0.0, y)
+    emit(0.0, y)
+    t_last = 0.0
+    extra: dict = {}
+    for leg in legs:
+        y = _reimpose_rate(system, float(leg[0]), y)
+        res = integrate_leg(
+            system,
+            y,
+            leg,
+            rtol=case.time.rtol,
+            atol=case.time.atol,
+            max_step=case.time.max_step,
+            max_steps=case.time.max_steps,
+            stats=stats,
+            on_output=emit,
+            event=event_fn,
+        )
+        y, t_last = res.y_end, res.t_end
+        if res.event is not None:
+            s = system.decode(t_last, y)
+            sig_e = system.sigma_e(s)[0]
+            sigma = s.sigma_drive if s.sigma_drive is not None else sig_e + system.eta * s.gamma_dot
+            extra["static_yield"] = {
+                "t": t_last,
+                "sigma": float(sigma),
+                "sigma_e": sig_e,
+                "eps_e": s.eps,
+                "eps_d": s.eps_d,
+                "gamma_dot": s.gamma_dot,
+            }
+            log.info("static yield at t = %.6g, sigma = %.6g", t_last, sigma)
+            emit(t_last, y)
+            break
+    return _finish(system, budget, y, t_last, stats, wall0, drift[0], extra, observer)
+
+
+def _finish(system, budget, y, t_last, stats, wall0, drift, extra, observer) -> Final:
+    s = system.decode(t_last, y)
+    sig_e = system.sigma_e(s)[0]
+    sigma = s.sigma_drive if s.sigma_drive is not None else sig_e + system.eta * s.gamma_dot
+    final = {
+        "t": float(t_last),
+        "sigma": float(sigma),
+        "gamma_dot": s.gamma_dot,
+        "eps_e": s.eps,
+        "eps_d": s.eps_d,
+        "T_m": math.sqrt(max(s.theta, 0.0)),
+    }
+    energy = budget.terms(t_last, y)
+    if system.lay.stress:
+        extra["stress_constraint_drift"] = drift
+    st = stats.as_dict()
+    st["wall_time_s"] = _time.perf_counter() - wall0
+    out = Final(final=final, energy=energy, stats=st, extra=extra)
+    observer.finish(out)
+    return out
+
+
+__all__ = ["COLUMNS", "RunFailure", "solve"]

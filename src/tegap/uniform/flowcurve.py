@@ -1,0 +1,121 @@
+"""`flow_curve(case, observer)`: steady states over a list of shear rates (MODEL.md U2, paper Fig. 1).
+
+Rates come from `case.flow_curve.rates` ({list}, {log: {from, count}} up to `flow_curve.to`, or {count}
+evenly spaced up to `to`). `method: steady` finds each critical state as a fixed point (closed form
+Eq. (5) with θ = f²γ̇², polished by Newton on F = 0 with the analytic Jacobian; the co-rotational
+complement c = ½ − ε_d keeps γ̇τ ≫ 1 accurate, see `tegap.uniform.system`); `method: transient`
+integrates `dwell` at each rate in sequence from the case's initial state, carrying the state over.
+One Frame per rate: t (index or elapsed time), gamma_dot, sigma, eps_e, eps_d, T_m, N1, viscosity.
+The steady method's energy check is the steady balance 2σγ̇ = D_el + D_m + D_h (MODEL.md §2.7).
+"""
+
+from __future__ import annotations
+
+import math
+import time as _time
+
+import numpy as np
+
+from tegap.drive import DriveSignal
+from tegap.model import elasticity
+from tegap.model.material import MaterialModel
+from tegap.results import Final, Frame, RunMeta
+from tegap.uniform.integrate import Stats, integrate_leg
+from tegap.uniform.steady import initial_state, steady_state
+from tegap.uniform.system import UniformSystem
+
+COLUMNS = ("t", "gamma_dot", "sigma", "eps_e", "eps_d", "T_m", "N1", "viscosity")
+
+
+def rates_of(case) -> np.ndarray:
+    """The shear rates of `case.flow_curve`."""
+    fc = case.flow_curve
+    r = fc.rates
+    if r.list is not None:
+        return np.asarray(r.list, dtype=float)
+    if r.log is not None:
+        return np.geomspace(r.log.from_, fc.to, r.log.count)
+    to = fc.to if fc.to is not None else 1.0
+    return np.linspace(to / r.count, to, r.count)
+
+
+def _row(system: UniformSystem, idx: float, gd: float, y: np.ndarray) -> dict:
+    s = system.decode(0.0, y)
+    sig_e, sig_d = system.sigma_e(s)
+    sigma = sig_e + system.eta * gd
+    return {
+        "t": float(idx),
+        "gamma_dot": float(gd),
+        "sigma": float(sigma),
+        "eps_e": s.eps,
+        "eps_d": s.eps_d,
+        "T_m": math.sqrt(max(s.theta, 0.0)),
+        "N1": float(elasticity.normal_stress_difference(sig_d)),
+        "viscosity": float(sigma / gd) if gd != 0 else math.inf,
+    }
+
+
+def _steady_balance(system: UniformSystem, gd: float, y: np.ndarray) -> float:
+    """|2σγ̇ − (D_el + D_m + D_h)| / 2σγ̇ at a steady state (dE/dt = 0)."""
+    s = system.decode(0.0, y)
+    q = system.integrands(s, 0.0)
+    power = q[0]
+    diss = q[2] + q[3] + q[4]
+    return abs(power - diss) / abs(power) if power != 0 else 0.0
+
+
+def flow_curve(case, observer) -> Final:
+    """Run the flow-curve mode of a case; see the module docstring."""
+    wall0 = _time.perf_counter()
+    mm = MaterialModel(case.material)
+    rates = rates_of(case)
+    observer.start(RunMeta(case, "flow_curve", COLUMNS))
+    stats = Stats()
+    worst_res, worst_bal = 0.0, 0.0
+    fc = case.flow_curve
+    row = None
+    if fc.method == "steady":
+        for i, gd in enumerate(rates):
+            drive = DriveSignal("rate", ((0.0, math.inf, "hold", gd, gd),), None, gd)
+            system = UniformSystem(mm, drive, False, E_scale=mm.K)
+            y, res = steady_state(system, float(gd))
+            worst_res = max(worst_res, res)
+            worst_bal = max(worst_bal, _steady_balance(system, float(gd), y))
+            row = _row(system, i, float(gd), y)
+            observer.frame(Frame(t=float(i), scalars=row))
+    else:
+        y = None
+        t0 = 0.0
+        for gd in rates:
+            drive = DriveSignal("rate", ((0.0, math.inf, "hold", gd, gd),), None, gd)
+            system = UniformSystem(mm, drive, False, E_scale=mm.K)
+            if y is None:
+                y = initial_state(case, system)
+            times = np.array([0.0, fc.dwell])
+            leg = integrate_leg(
+                system,
+                y,
+                times,
+                rtol=case.time.rtol,
+                atol=case.time.atol,
+                max_step=case.time.max_step,
+                max_steps=case.time.max_steps,
+                stats=stats,
+                on_output=lambda t, yk: None,
+            )
+            y = leg.y_end
+            t0 += fc.dwell
+            row = _row(system, t0, float(gd), y)
+            worst_bal = max(worst_bal, _steady_balance(system, float(gd), y))
+            observer.frame(Frame(t=t0, scalars=row))
+    final = {k: row[k] for k in ("t", "sigma", "gamma_dot", "eps_e", "eps_d", "T_m")}
+    st = stats.as_dict()
+    st["wall_time_s"] = _time.perf_counter() - wall0
+    out = Final(
+        final=final,
+        energy={"residual": worst_bal, "steady_balance_max": worst_bal},
+        stats=st,
+        extra={"method": fc.method, "newton_residual_max": worst_res, "rates": len(rates)},
+    )
+    observer.finish(out)
+    return out

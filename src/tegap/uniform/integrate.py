@@ -1,0 +1,163 @@
+"""Leg-by-leg integration of a `UniformSystem` with SUNDIALS CVODE (scikit-sundae).
+
+CVODE (BDF, dense linear solver, the analytic Jacobian of `UniformSystem.jac` via `jacfn`) is used:
+the system has at most 12 unknowns, so the dense path is cheap, and CVODE's stepping plus its dense
+output interpolation (CVodeGetDky, reached by `step(t_out)` for a time inside the last internal step)
+gives values at the requested output times without shortening steps. The integrator advances one
+internal step at a time (`method='onestep'`, `tstop` = end of the leg) so that steps are counted, every
+accepted state is checked for NaN/Inf and θ < 0, and output times inside the step are interpolated.
+A new CVODE instance starts at every drive breakpoint (the integrator never steps across a jump).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+from sksundae.cvode import CVODE
+
+from tegap.errors import RunFailure
+from tegap.uniform.system import UniformSystem
+
+log = logging.getLogger(__name__)
+
+
+@dataclass
+class Stats:
+    steps: int = 0
+    rhs_evals: int = 0
+    jac_evals: int = 0
+
+    def as_dict(self) -> dict:
+        return {"steps": self.steps, "rhs_evals": self.rhs_evals, "jac_evals": self.jac_evals}
+
+
+@dataclass
+class LegResult:
+    y_end: np.ndarray
+    t_end: float
+    event: dict | None = None
+    outputs: list[tuple[float, np.ndarray]] = field(default_factory=list)
+
+
+def atol_vector(system: UniformSystem, atol: float) -> np.ndarray:
+    """Per-unknown absolute tolerance: `atol` for strains, θ and γ̇; `min(atol, rtol-like 1e-9)` for
+    ln θ is handled by the caller's rtol; quadratures get atol·1e-2 (they start at 0 and are small
+    relative to E_scale when strains are small)."""
+    lay = system.lay
+    a = np.full(lay.n, atol)
+    a[lay.q0 :] = atol * 1e-2
+    a[lay.quad("gamma")] = atol
+    if lay.stress:
+        a[lay.th] = max(atol, 1e-10)
+    return a
+
+
+def check_state(system: UniformSystem, t: float, y: np.ndarray, atol: float) -> None:
+    """Raise RunFailure on NaN/Inf or θ below −atol-scale (MODEL.md §2.4: never clip silently)."""
+    if not np.all(np.isfinite(y)):
+        bad = int(np.flatnonzero(~np.isfinite(y))[0])
+        raise RunFailure(
+            "non-finite value in the uniform state", t=t, field=_field_name(system, bad)
+        )
+    if not system.lay.stress and y[system.lay.th] < -10.0 * atol:
+        raise RunFailure(
+            f"theta = T_m² became negative ({y[system.lay.th]:.3g})", t=t, field="theta"
+        )
+
+
+def _field_name(system: UniformSystem, i: int) -> str:
+    lay = system.lay
+    names = {lay.e: "eps_e", lay.th: "theta"}
+    if lay.corot:
+        names[lay.d] = "eps_d"
+        names[lay.c] = "eps_d"
+    if lay.stress:
+        names[lay.gd] = "gamma_dot"
+    return names.get(i, "energy")
+
+
+def integrate_leg(
+    system: UniformSystem,
+    y0: np.ndarray,
+    times: np.ndarray,
+    *,
+    rtol: float,
+    atol: float,
+    max_step: float | None,
+    max_steps: int,
+    stats: Stats,
+    on_output: Callable[[float, np.ndarray], None],
+    event: Callable[[float, np.ndarray], float] | None = None,
+) -> LegResult:
+    """Integrate from times[0] to times[-1]; call on_output(t, y) at every times[1:] (interpolated).
+
+    `event(t, y)`: a scalar whose downward zero crossing ends the run (static yield); the leg then
+    returns at the event time with `event = {"t": ...}` and the outputs reached before it.
+    """
+    t0, t1 = float(times[0]), float(times[-1])
+    if t1 <= t0:
+        return LegResult(np.array(y0, dtype=float), t0)
+
+    def rhs(t, y, yp):
+        yp[:] = system.rhs(t, y)
+
+    def jac(t, y, yp, JJ):
+        JJ[:, :] = system.jac(t, y)
+
+    options = dict(
+        method="BDF",
+        rtol=rtol,
+        atol=atol_vector(system, atol),
+        linsolver="dense",
+        jacfn=jac,
+        max_num_steps=max_steps,
+        max_step=max_step or 0.0,
+    )
+    if event is not None:
+
+        def eventsfn(t, y, ev):
+            ev[0] = event(t, y)
+
+        eventsfn.terminal = [True]
+        eventsfn.direction = [-1]
+        options.update(eventsfn=eventsfn, num_events=1)
+    solver = CVODE(rhs, **options)
+    solver.init_step(t0, np.array(y0, dtype=float))
+    pending = [float(t) for t in times[1:]]
+    k = 0
+    res = None
+    t_prev = t0
+    while True:
+        res = solver.step(t1, method="onestep", tstop=t1)
+        if not res.success:
+            raise RunFailure(f"CVODE: {res.message}", t=float(res.t), field=None, kind="diverged")
+        t_now = float(res.t)
+        if t_now == t_prev:  # ONE_STEP after an interpolation returns the same internal step again
+            continue
+        t_prev = t_now
+        stats.steps += 1
+        check_state(system, t_now, res.y, atol)
+        while k < len(pending) and pending[k] <= t_now * (1 + 1e-15) + 1e-300:
+            tk = pending[k]
+            if math.isclose(tk, t_now, rel_tol=1e-14, abs_tol=1e-300):
+                yk = np.array(res.y, dtype=float)
+            else:
+                yk = np.array(solver.step(tk).y, dtype=float)
+            on_output(tk, yk)
+            k += 1
+        if res.status == 2:  # event
+            stats.rhs_evals += int(res.nfev)
+            stats.jac_evals += int(res.njev)
+            return LegResult(np.array(res.y, dtype=float), t_now, event={"t": t_now})
+        if t_now >= t1 or res.status == 1:
+            break
+    stats.rhs_evals += int(res.nfev)
+    stats.jac_evals += int(res.njev)
+    while k < len(pending):  # tstop reached within round-off of the last output time
+        on_output(pending[k], np.array(res.y, dtype=float))
+        k += 1
+    return LegResult(np.array(res.y, dtype=float), float(res.t))

@@ -1,0 +1,122 @@
+"""Steady (critical) states of the uniform equations and the initial state of a run.
+
+The critical state at rate γ̇ (Eq. (5)): θ = f²γ̇² (Eq. (8) at rest), x = γ̇τ(θ) with 1/τ from the material's
+law, and (co-rotational) ε = x/(1+4x²), ε_d = 2x²/(1+4x²) — or ε = x in small strain (Eq. (3a)).
+`steady_state` polishes it by Newton on F(y) = 0 with the analytic Jacobian of `UniformSystem`
+(rate control), accepting a step only while the scaled residual decreases (the closed form is usually
+already at round-off). Stress control (`critical_rate`) inverts σ(γ̇) = σ^e(ε^c(γ̇)) + ηγ̇ = Σ on the
+flowing branch (largest root).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.optimize import brentq
+
+from tegap.model import strain as strain_law
+from tegap.model.material import MaterialModel
+
+THETA_FLOOR = 1e-30  # stress control solves for ln θ: T_m = 0 starts at θ = 1e-30 (T_m = 1e-15)
+
+
+def _num(v) -> float:
+    """A uniform initial value (number or `Profile(type='uniform')`)."""
+    if isinstance(v, (int, float)):
+        return float(v)
+    return float(v.value if v.value is not None else 0.0)
+
+
+def critical_strains(mm: MaterialModel, gamma_dot: float) -> tuple[float, float, float, float]:
+    """(ε^c, ε_d^c, θ, ½ − ε_d^c) of the steady state at rate γ̇ (Eq. (5), θ = f²γ̇²); the complement
+    is 1/(2(1 + 4x²)), free of cancellation."""
+    f = mm.material.meso.f
+    theta = (f * gamma_dot) ** 2
+    if gamma_dot == 0.0:
+        return 0.0, 0.0, 0.0, 0.5
+    g = float(mm.inv_tau(theta)[0])
+    x = gamma_dot / g
+    if mm.corotational:
+        e, ed = strain_law.critical_state(x)
+        return float(e), float(ed), theta, 0.5 / (1.0 + 4.0 * x * x)
+    return x, 0.0, theta, 0.5
+
+
+def critical_sigma(mm: MaterialModel, gamma_dot: float) -> float:
+    """Steady stress σ = σ^e(ε^c) + ηγ̇ on the critical state (the flow curve, U2)."""
+    e, ed, th, _ = critical_strains(mm, gamma_dot)
+    return float(mm.stress(e, ed, th)["sig"]) + mm.eta * gamma_dot
+
+
+def critical_rate(mm: MaterialModel, sigma: float, lo: float = 1e-12, hi: float = 1e12) -> float:
+    """γ̇ ≥ 0 with σ(γ̇) = Σ on the flowing branch (the largest root); 0 if there is none."""
+    if sigma == 0.0:
+        return 0.0
+    sgn = math.copysign(1.0, sigma)
+    target = abs(sigma)
+    grid = np.geomspace(lo, hi, 241)
+    vals = np.array([critical_sigma(mm, r) - target for r in grid])
+    idx = np.flatnonzero(np.sign(vals[:-1]) != np.sign(vals[1:]))
+    if idx.size == 0:
+        return 0.0
+    i = int(idx[-1])
+    root = brentq(
+        lambda r: critical_sigma(mm, r) - target, grid[i], grid[i + 1], xtol=1e-300, rtol=1e-15
+    )
+    return sgn * root
+
+
+def steady_state(system, gamma_dot: float, iters: int = 6) -> tuple[np.ndarray, float]:
+    """Rate-control steady state as a fixed point: closed form + Newton (state block only).
+
+    Returns (y, relative residual max_i|F_i| / (g·max_j|y_j|), g = 1/τ): the floor is round-off of the
+    largest terms (the c-equation of a γ̇τ ≫ 1 state cancels terms of size g/2 by construction).
+    """
+    mm = system.mm
+    e, ed, th, comp = critical_strains(mm, gamma_dot)
+    y = system.pack(e, ed, th, None, comp)
+    if gamma_dot == 0.0:
+        return y, 0.0
+    ns = system.lay.n_state
+    g = float(mm.inv_tau(th)[0])
+
+    def resid(v: np.ndarray) -> float:
+        scale = max(float(np.max(np.abs(v[:ns]))), 1e-300)
+        return float(np.max(np.abs(system.rhs(0.0, v)[:ns])) / (g * scale))
+
+    r = resid(y)
+    for _ in range(iters):
+        F = system.rhs(0.0, y)[:ns]
+        J = system.jac(0.0, y)[:ns, :ns]
+        try:
+            step = np.linalg.solve(J, -F)
+        except np.linalg.LinAlgError:
+            break
+        y_new = y.copy()
+        y_new[:ns] += step
+        r_new = resid(y_new)
+        if not r_new < r:
+            break
+        y, r = y_new, r_new
+    return y, r
+
+
+def initial_state(case, system) -> np.ndarray:
+    """y(0): `initial.critical` → the steady state of the drive before t = 0 (Eq. (5), θ = f²γ̇²);
+    otherwise the given ε, ε_d, T_m. Stress control: γ̇ is set by the caller from Σ(0⁺)."""
+    mm = system.mm
+    ini = case.initial
+    if ini.critical:
+        before = float(system.drive.before)
+        gd = critical_rate(mm, before) if system.lay.stress else before
+        e, ed, th, comp = critical_strains(mm, gd)
+    else:
+        e, ed, tm = _num(ini.eps_e), _num(ini.eps_d), _num(ini.T_m)
+        th = tm * tm
+        gd, comp = 0.0, None
+    if not mm.corotational:
+        ed = 0.0
+    if system.lay.stress:
+        th = max(th, THETA_FLOOR)
+    return system.pack(e, ed, th, gd, comp)

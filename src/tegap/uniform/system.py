@@ -1,0 +1,327 @@
+"""The uniform TE equations as a first-order ODE system y' = F(t, y) with its Jacobian (MODEL.md §3).
+
+Unknowns (indices in `Layout`):
+
+* ``e``  — ε ≡ ε^e_12;
+* ``d``, ``c`` (co-rotational only) — ε_d ≡ ε^e_11 *and* its complement c = ½ − ε_d. Both are carried
+  (the invariant ε_d + c = ½ is preserved exactly by the equations and attracts at rate 1/τ):
+  ε uses 1 − 2ε_d = 2c, so the cancellation of MODEL.md §6 at γ̇τ ≫ 1 never happens, while ε_d itself
+  keeps its full relative accuracy at γ̇τ ≪ 1. Eq. (12):
+      ε' = 2cγ̇ − gε,   ε_d' = 2γ̇ε − gε_d,   c' = −(2γ̇ε − g(½ − c)),   g = 1/τ(θ) (Eq. (9a), (11));
+  small strain (Eq. (3a)): ε' = γ̇ − gε.
+* ``th`` — θ = T_m² (rate control, Eq. (8)/(41), linear in θ) or u = ln θ (stress control: T_m → 0 as the
+  material comes to rest, u' = θ'/θ = −r_m h (1 − f²γ̇²/θ) stays O(1) while γ̇/T_m stays finite).
+* ``gd`` (stress control only) — γ̇ itself, from d/dt of σ = σ^e + ηγ̇ = Σ(t):
+      γ̇' = (Σ'(t) − ∂σ^e/∂ε ε' − ∂σ^e/∂ε_d ε_d' − ∂σ^e/∂θ θ')/η.
+  Carrying γ̇ (instead of evaluating (Σ − σ^e)/η) keeps its relative accuracy when σ^e → Σ (the
+  bifurcation's rest branch, where (Σ − Kε) cancels); the algebraic relation is an invariant, re-imposed at
+  every leg start; its drift is reported.
+* quadratures (no feedback into the state), per unit volume and divided by `E_scale`: work in ∫2σγ̇,
+  ∫|2σγ̇|, the dissipations ∫D_el, ∫D_m, ∫D_h and the aging source ∫S_K (MODEL.md §2.7,
+  `MaterialModel.dissipation`, `MaterialModel.aging_source`), and the total strain γ = ∫γ̇ dt.
+
+All constitutive evaluations go through `tegap.model.material.MaterialModel`. The state block of the
+Jacobian is analytic (from `tegap.model.strain.jacobian`, the θ-derivatives returned by the laws); the
+curvature terms of σ^e in the γ̇ row (quartic, aging: zero for linear elasticity) and the quadrature rows
+are central/forward differences of the same MaterialModel functions.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from tegap.model import strain as strain_law
+from tegap.model.material import MaterialModel
+
+QUAD = (
+    "work_in",
+    "work_abs",
+    "dissipated_elastic",
+    "dissipated_meso",
+    "heating_lost",
+    "aging_source",
+    "gamma",
+)
+U_MIN = -740.0  # exp(U_MIN) ≈ 4e-322: the floor of θ = exp(u) in stress control
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Positions of the unknowns in y."""
+
+    corot: bool
+    stress: bool
+
+    @property
+    def e(self) -> int:
+        return 0
+
+    @property
+    def d(self) -> int | None:
+        return 1 if self.corot else None
+
+    @property
+    def c(self) -> int | None:
+        return 2 if self.corot else None
+
+    @property
+    def th(self) -> int:
+        return 3 if self.corot else 1
+
+    @property
+    def gd(self) -> int | None:
+        return self.th + 1 if self.stress else None
+
+    @property
+    def n_state(self) -> int:
+        return self.th + 1 + (1 if self.stress else 0)
+
+    @property
+    def q0(self) -> int:
+        return self.n_state
+
+    @property
+    def n(self) -> int:
+        return self.n_state + len(QUAD)
+
+    def quad(self, name: str) -> int:
+        return self.q0 + QUAD.index(name)
+
+
+@dataclass
+class State:
+    """Physical values decoded from y at time t."""
+
+    t: float
+    eps: float
+    eps_d: float  # the accurate one of ε_d and ½ − c
+    eps_d_raw: float  # ε_d as carried (used in the ε_d equation and in σ^e)
+    comp: float  # c = ½ − ε_d (0.5 when small strain)
+    theta: float
+    gamma_dot: float
+    sigma_drive: float | None  # Σ(t) in stress control
+
+
+class UniformSystem:
+    """F(t, y) and ∂F/∂y for one material and one drive leg."""
+
+    def __init__(self, mm: MaterialModel, drive, stress: bool, E_scale: float) -> None:
+        self.mm = mm
+        self.drive = drive
+        self.lay = Layout(bool(mm.corotational), bool(stress))
+        self.E_scale = float(E_scale)
+        self.eta = float(mm.eta)
+
+    # ------------------------------------------------------------------ decode
+    def theta_of(self, y: np.ndarray) -> float:
+        v = float(y[self.lay.th])
+        return math.exp(max(v, U_MIN)) if self.lay.stress else v
+
+    def decode(self, t: float, y: np.ndarray) -> State:
+        lay = self.lay
+        eps = float(y[lay.e])
+        if lay.corot:
+            ed, c = float(y[lay.d]), float(y[lay.c])
+            ed_best = ed if ed < 0.25 else 0.5 - c
+        else:
+            ed, c, ed_best = 0.0, 0.5, 0.0
+        theta = self.theta_of(y)
+        if lay.stress:
+            gd = float(y[lay.gd])
+            sig = float(self.drive.value(t))
+        else:
+            gd = float(self.drive.value(t))
+            sig = None
+        return State(t, eps, ed_best, ed, c, theta, gd, sig)
+
+    # ------------------------------------------------------------------ pieces
+    def _state_rates(self, s: State) -> tuple[np.ndarray, dict]:
+        """Right-hand side of the state block, plus intermediates for the Jacobian."""
+        mm, lay = self.mm, self.lay
+        out = np.zeros(lay.n_state)
+        gd = s.gamma_dot
+        if lay.corot:
+            out[lay.e] = mm.strain_rates(s.eps, 0.0, 2.0 * s.comp * gd, s.theta)[0]
+            out[lay.d] = mm.strain_rates(s.eps, s.eps_d_raw, gd, s.theta)[1]
+            out[lay.c] = -mm.strain_rates(s.eps, 0.5 - s.comp, gd, s.theta)[1]
+        else:
+            out[lay.e] = mm.strain_rates(s.eps, 0.0, gd, s.theta)[0]
+        val, v_th, v_gd = (float(a) for a in mm.theta_local(s.theta, gd))
+        theta_rate = val
+        out[lay.th] = val / s.theta if lay.stress else val
+        inter = {"theta_rate": theta_rate, "v_th": v_th, "v_gd": v_gd}
+        if lay.stress:
+            st = mm.stress(s.eps, s.eps_d_raw, s.theta)
+            ed_rate = out[lay.d] if lay.corot else 0.0
+            sig_rate = (
+                float(st["s_e"]) * out[lay.e]
+                + float(st["s_d"]) * ed_rate
+                + float(st["s_th"]) * theta_rate
+            )
+            out[lay.gd] = (self.drive.rate(s.t) - sig_rate) / self.eta
+            inter["st"] = st
+            inter["ed_rate"] = ed_rate
+        return out, inter
+
+    def integrands(self, s: State, theta_rate: float) -> np.ndarray:
+        """Quadrature integrands (MODEL.md §2.7), divided by E_scale."""
+        mm = self.mm
+        st = mm.stress(s.eps, s.eps_d_raw, s.theta)
+        sigma = (
+            s.sigma_drive
+            if s.sigma_drive is not None
+            else float(st["sig"]) + self.eta * s.gamma_dot
+        )
+        power = 2.0 * sigma * s.gamma_dot
+        diss = mm.dissipation(s.eps, s.eps_d_raw, s.theta, s.gamma_dot)
+        src = float(mm.aging_source(s.eps, s.eps_d_raw, s.theta, theta_rate))
+        q = np.array(
+            [
+                power,
+                abs(power),
+                float(diss["elastic"]),
+                float(diss["meso"]),
+                float(diss["heating_lost"]),
+                src,
+                0.0,
+            ]
+        )
+        q /= self.E_scale
+        q[-1] = s.gamma_dot
+        return q
+
+    # ------------------------------------------------------------------ F and J
+    def rhs(self, t: float, y: np.ndarray) -> np.ndarray:
+        s = self.decode(t, y)
+        state, inter = self._state_rates(s)
+        return np.concatenate([state, self.integrands(s, inter["theta_rate"])])
+
+    def jac(self, t: float, y: np.ndarray) -> np.ndarray:
+        """∂F/∂y: analytic state block; σ^e curvature terms and quadrature rows by differences."""
+        lay, mm = self.lay, self.mm
+        s = self.decode(t, y)
+        n = lay.n
+        J = np.zeros((n, n))
+        state, inter = self._state_rates(s)
+        g, G = (float(a) for a in mm.inv_tau(s.theta))
+        # chain factor for θ-columns: ∂θ/∂(unknown) = 1 (θ) or θ (u = ln θ)
+        dth = s.theta if lay.stress else 1.0
+        e, th = lay.e, lay.th
+        gd = s.gamma_dot
+        # rows of the strain equations: columns (e, d, c, th) and ∂/∂γ̇ (column gd in stress control)
+        rows_gd: dict[int, float] = {}
+        if lay.corot:
+            je = strain_law.jacobian(s.eps, 0.0, 2.0 * s.comp * gd, g, True)
+            J[e, e] = je["e_e"]
+            J[e, lay.c] = 2.0 * gd * je["e_gd"]
+            J[e, th] = je["e_g"] * G * dth
+            rows_gd[e] = 2.0 * s.comp * je["e_gd"]
+            jd = strain_law.jacobian(s.eps, s.eps_d_raw, gd, g, True)
+            J[lay.d, e] = jd["d_e"]
+            J[lay.d, lay.d] = jd["d_d"]
+            J[lay.d, th] = jd["d_g"] * G * dth
+            rows_gd[lay.d] = float(jd["d_gd"])
+            jc = strain_law.jacobian(s.eps, 0.5 - s.comp, gd, g, True)
+            J[lay.c, e] = -jc["d_e"]
+            J[lay.c, lay.c] = jc["d_d"]
+            J[lay.c, th] = -jc["d_g"] * G * dth
+            rows_gd[lay.c] = -float(jc["d_gd"])
+        else:
+            je = strain_law.jacobian(s.eps, 0.0, gd, g, False)
+            J[e, e] = je["e_e"]
+            J[e, th] = je["e_g"] * G * dth
+            rows_gd[e] = float(je["e_gd"])
+        val, v_th, v_gd = inter["theta_rate"], inter["v_th"], inter["v_gd"]
+        if lay.stress:
+            J[th, th] = v_th - val / s.theta
+            rows_gd[th] = v_gd / s.theta
+            for r, v in rows_gd.items():
+                J[r, lay.gd] = v
+            self._gd_row(J, s, state, inter, dth)
+        else:
+            J[th, th] = v_th
+        self._quad_rows(J, t, y)
+        return J
+
+    def _gd_row(self, J: np.ndarray, s: State, state: np.ndarray, inter: dict, dth: float) -> None:
+        """Row of γ̇' = (Σ' − s_e ε' − s_d ε_d' − s_th θ')/η."""
+        lay, mm = self.lay, self.mm
+        st = inter["st"]
+        s_e, s_d, s_th = float(st["s_e"]), float(st["s_d"]), float(st["s_th"])
+        # θ' = θ u' in stress control: its row is θ·(row of u') + u'·∂θ/∂u on the th column
+        theta_row = s.theta * J[lay.th, :].copy()
+        theta_row[lay.th] += state[lay.th] * s.theta
+        row = -s_e * J[lay.e, :]
+        if lay.corot:
+            row -= s_d * J[lay.d, :]
+        row -= s_th * theta_row
+        # curvature of σ^e: ε'∂s_e + ε_d'∂s_d + θ'∂s_th (central differences; 0 for linear constant K)
+        rates = (state[lay.e], inter["ed_rate"], inter["theta_rate"])
+        cols = [(lay.e, "eps", 1.0)]
+        if lay.corot:
+            cols.append((lay.d, "eps_d", 1.0))
+        cols.append((lay.th, "theta", dth))
+        base = {"eps": s.eps, "eps_d": s.eps_d_raw, "theta": s.theta}
+        for col, name, chain in cols:
+            h = 1e-6 * max(abs(base[name]), 1e-6)
+            plus, minus = dict(base), dict(base)
+            plus[name] += h
+            minus[name] = max(minus[name] - h, 0.0) if name == "theta" else minus[name] - h
+            step = plus[name] - minus[name]
+            sp = mm.stress(plus["eps"], plus["eps_d"], plus["theta"])
+            sm = mm.stress(minus["eps"], minus["eps_d"], minus["theta"])
+            curv = sum(
+                r * (float(sp[k]) - float(sm[k])) / step
+                for r, k in zip(rates, ("s_e", "s_d", "s_th"))
+            )
+            row[col] -= curv * chain
+        J[lay.gd, : lay.n_state] = row[: lay.n_state] / self.eta
+
+    def _quad_rows(self, J: np.ndarray, t: float, y: np.ndarray) -> None:
+        lay = self.lay
+        base = self.rhs_quad(t, y)
+        for j in range(lay.n_state):
+            h = 1e-7 * max(abs(y[j]), 1e-8)
+            yp = np.array(y, dtype=float)
+            yp[j] += h
+            J[lay.q0 :, j] = (self.rhs_quad(t, yp) - base) / h
+
+    def rhs_quad(self, t: float, y: np.ndarray) -> np.ndarray:
+        s = self.decode(t, y)
+        _, inter = self._state_rates(s)
+        return self.integrands(s, inter["theta_rate"])
+
+    # ------------------------------------------------------------------ helpers
+    def pack(
+        self,
+        eps: float,
+        eps_d: float,
+        theta: float,
+        gamma_dot: float | None,
+        comp: float | None = None,
+    ) -> np.ndarray:
+        """y from physical values (quadratures zero); `comp` = ½ − ε_d when known without cancellation;
+        θ is floored for ln θ by the caller."""
+        lay = self.lay
+        y = np.zeros(lay.n)
+        y[lay.e] = eps
+        if lay.corot:
+            y[lay.d] = eps_d
+            y[lay.c] = 0.5 - eps_d if comp is None else comp
+        y[lay.th] = math.log(theta) if lay.stress else theta
+        if lay.stress:
+            y[lay.gd] = gamma_dot
+        return y
+
+    def energy(self, s: State) -> float:
+        """E = w_el + ½Aθ per unit volume (divided by E_scale)."""
+        mm = self.mm
+        w = float(mm.elastic_energy(s.eps, s.eps_d_raw, s.theta)) + float(mm.meso_energy(s.theta))
+        return w / self.E_scale
+
+    def sigma_e(self, s: State) -> tuple[float, float]:
+        st = self.mm.stress(s.eps, s.eps_d_raw, s.theta)
+        return float(st["sig"]), float(st["sig_d"])

@@ -1,0 +1,104 @@
+"""`run_analysis(case, frames)`: the `summary.json` `analysis` block (INTERFACE.md), never raising."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+
+from tegap.analysis._common import AnalysisError
+from tegap.analysis.band import band_width
+from tegap.analysis.decay import decay_length
+from tegap.analysis.moduli import moduli_from_rate
+from tegap.analysis.wave import wave
+from tegap.results import Frame
+
+
+def _guard(fn: Callable[[], dict[str, Any]]) -> dict[str, Any]:
+    try:
+        return fn()
+    except Exception as exc:  # a degenerate profile must not fail the run
+        return {"error": f"{type(exc).__name__}: {exc}"}
+
+
+def _omega(case: Any) -> float:
+    osc = getattr(case.drive, "oscillation", None)
+    if osc is None:
+        raise AnalysisError("needs drive.oscillation (its omega)")
+    return float(osc.omega)
+
+
+def _config_interface(case: Any) -> float | None:
+    """Interface of a frozen step/tanh density profile (its y0); None otherwise."""
+    dens = getattr(case.material, "density", None)
+    prof = getattr(dens, "profile", None) if dens is not None else None
+    if prof is not None and prof.type in ("step", "tanh") and prof.y0 is not None:
+        return float(prof.y0)
+    return None
+
+
+def _rate_stress(case: Any, frames: Sequence[Frame]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(t, mean shear rate γ̇ = V/(2L) or the uniform γ̇, stress) from the history rows."""
+    t = np.array([fr.t for fr in frames], dtype=float)
+    first = frames[0].scalars
+    if "gamma_dot" in first and "sigma" in first:
+        rate = np.array([fr.scalars["gamma_dot"] for fr in frames], dtype=float)
+        stress = np.array([fr.scalars["sigma"] for fr in frames], dtype=float)
+        return t, rate, stress
+    if "wall_velocity" in first and "wall_stress" in first:
+        if case.gap is not None:
+            L = float(case.gap.L)
+        elif frames[0].y_nodes is not None:
+            L = float(frames[0].y_nodes[-1] - frames[0].y_nodes[0])
+        else:
+            L = 1.0  # solver: gap on a uniform-form case (ARCHITECTURE.md)
+        rate = np.array([fr.scalars["wall_velocity"] for fr in frames], dtype=float) / (2.0 * L)
+        stress = np.array([fr.scalars["wall_stress"] for fr in frames], dtype=float)
+        return t, rate, stress
+    raise AnalysisError("frames carry neither (gamma_dot, sigma) nor (wall_velocity, wall_stress)")
+
+
+def run_analysis(case: Any, frames: Sequence[Frame]) -> dict[str, Any]:
+    """Measure what `case.analysis` asks for (sections that are None are skipped).
+
+    band_width, decay_length: on the last frame. wave: lock-in over the last `periods` periods at
+    ω = case.drive.oscillation.omega. moduli: G′, G″ from the rate (uniform γ̇, or V/(2L) in a gap) and
+    the stress (σ or the wall stress), `moduli_from_rate`. A measurement that is not defined returns
+    {"error": "..."} under its key instead of raising.
+    """
+    spec = case.analysis
+    out: dict[str, Any] = {}
+    last = frames[-1] if frames else None
+
+    def need_last() -> Frame:
+        if last is None:
+            raise AnalysisError("no frames recorded")
+        return last
+
+    if spec.band_width is not None:
+        bw = spec.band_width
+        out["band_width"] = _guard(lambda: band_width(need_last(), threshold=bw.threshold))
+    if spec.decay_length is not None:
+        dl = spec.decay_length
+        iface = dl.interface if dl.interface is not None else _config_interface(case)
+        out["decay_length"] = _guard(
+            lambda: decay_length(
+                need_last(), field=dl.field, side=dl.side, window=dl.window, interface=iface
+            )
+        )
+    if spec.wave is not None:
+        wv = spec.wave
+        out["wave"] = _guard(
+            lambda: wave(frames, _omega(case), field=wv.field, periods=wv.periods, window=wv.window)
+        )
+    if spec.moduli is not None:
+        md = spec.moduli
+
+        def _mod() -> dict[str, Any]:
+            need_last()
+            t, rate, stress = _rate_stress(case, frames)
+            return moduli_from_rate(t, rate, stress, _omega(case), periods=md.periods)
+
+        out["moduli"] = _guard(_mod)
+    return out

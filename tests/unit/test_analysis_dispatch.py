@@ -1,0 +1,111 @@
+"""run_analysis(): dispatch on case.analysis; degenerate profiles give {"error"} instead of raising."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from tegap.analysis import run_analysis
+from tegap.config.schema import (
+    Analysis,
+    BandWidth,
+    Case,
+    DecayLength,
+    Density,
+    Drive,
+    Gap,
+    Material,
+    Meso,
+    Moduli,
+    Oscillation,
+    Profile,
+    Relaxation,
+    Time,
+    Wave,
+)
+from tegap.results import Frame
+
+
+def _case(analysis, oscillation=None, density=None):
+    mat = Material(
+        K=1.0,
+        eta=0.02,
+        relaxation=Relaxation(law="hybrid", lambda1=10.0, T0=0.05),
+        meso=Meso(r_m=1.0, D=1.0),
+        density=density,
+    )
+    drive = Drive(control="rate", oscillation=oscillation) if oscillation else Drive(value=1.0)
+    return Case(
+        name="t",
+        material=mat,
+        drive=drive,
+        time=Time(t_end=1.0),
+        gap=Gap(L=10.0),
+        analysis=analysis,
+    )
+
+
+def _band_frame(t=1.0):
+    y = np.linspace(0, 10, 101)
+    gd = np.where(y > 6.0, 1.0, np.exp(-(6.0 - y) / 1.5))
+    T = np.where(y > 6.0, 1.0, np.exp(-(6.0 - y) / 3.0))
+    return Frame(
+        t=t,
+        scalars={"wall_velocity": 2 * 4.0, "wall_stress": 0.12},
+        y_nodes=y,
+        point_data={"gamma_dot": gd, "T_m": T},
+    )
+
+
+def test_dispatch_band_and_decay_with_config_interface():
+    dens = Density(profile=Profile(type="step", y0=6.0, left=1.0, right=0.0))
+    case = _case(
+        Analysis(band_width=BandWidth(), decay_length=DecayLength(window=(0.5, 5.0))),
+        density=dens,
+    )
+    out = run_analysis(case, [_band_frame()])
+    assert set(out) == {"band_width", "decay_length"}
+    assert math.isclose(out["band_width"]["sigma"], 0.12)
+    assert math.isclose(out["decay_length"]["length"], 3.0, rel_tol=1e-9)
+    assert out["decay_length"]["interface"] == 6.0
+
+
+def test_dispatch_errors_do_not_raise():
+    y = np.linspace(0, 10, 11)
+    flat = Frame(t=1.0, scalars={}, y_nodes=y, point_data={"gamma_dot": np.zeros(11)})
+    case = _case(Analysis(band_width=BandWidth(), wave=Wave(), moduli=Moduli()))
+    out = run_analysis(case, [flat])
+    assert "error" in out["band_width"]
+    assert "oscillation" in out["wave"]["error"]
+    assert "error" in out["moduli"]
+    assert "error" in run_analysis(case, [])["band_width"]
+    assert run_analysis(_case(Analysis()), [flat]) == {}
+
+
+def test_dispatch_wave_and_moduli_in_gap():
+    omega, L = 2.0, 10.0
+    y = np.linspace(0, L, 101)
+    t = np.linspace(0, 10 * math.pi, 201)  # 10 periods
+    G1, G2, g0 = 0.8, 0.3, 0.01
+    frames = []
+    for tk in t:
+        s = L - y
+        v = np.exp(-s / 2.0) * np.cos(omega * tk - 0.5 * s)
+        # V(t) = 2L γ̇(t), γ = g0 sin ωt
+        V = 2 * L * g0 * omega * math.cos(omega * tk)
+        sig = g0 * (G1 * math.sin(omega * tk) + G2 * math.cos(omega * tk))
+        frames.append(
+            Frame(
+                t=tk,
+                scalars={"wall_velocity": V, "wall_stress": sig},
+                y_nodes=y,
+                point_data={"v": v},
+            )
+        )
+    osc = Oscillation(amplitude=1.0, omega=omega)
+    out = run_analysis(_case(Analysis(wave=Wave(), moduli=Moduli()), oscillation=osc), frames)
+    assert math.isclose(out["wave"]["decay_length"], 2.0, rel_tol=1e-6)
+    assert math.isclose(out["wave"]["phase_speed"], omega / 0.5, rel_tol=1e-6)
+    assert math.isclose(out["moduli"]["G1"], G1, rel_tol=1e-9)
+    assert math.isclose(out["moduli"]["G2"], G2, rel_tol=1e-9)

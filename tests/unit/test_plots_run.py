@@ -213,6 +213,8 @@ def test_titles_name_the_paper_figure():
     assert paper_figure("Shear band width, Fig. 7a of the paper") == "Fig. 7a"
     assert paper_figure("Figure 12: creep") == "Figure 12"
     assert paper_figure("no figure here") is None
+    assert paper_figure("Eq. (18)-(19): quartic energy") == "Eq. (18)-(19)"
+    assert paper_figure("Fig. X / Eq. (60): moduli") == "Eq. (60)"
     assert (
         title({"description": "see Fig. 3"}, "x", "Flow curve") == "Flow curve — x (paper Fig. 3)"
     )

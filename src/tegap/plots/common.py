@@ -20,32 +20,46 @@ log = logging.getLogger(__name__)
 DPI = 120
 UNITLESS = "(dimensionless)"
 
-# Axis labels of the quantities tegap writes (the model is written in dimensionless units).
+# Axis labels of the quantities tegap writes. The model has no built-in units: every quantity is in
+# the units of the case's inputs (stress in the units of K, time in those of 1/γ̇ and τ, length in those
+# of L); strains are dimensionless.
+STRESS = "(units of K)"
+TIME = "(time units of the case)"
+RATE = "(1/time)"
+LENGTH = "(length units of L)"
 LABELS = {
-    "t": f"time t {UNITLESS}",
-    "y": f"position across the gap y {UNITLESS}",
-    "v": f"velocity v {UNITLESS}",
-    "gamma_dot": f"shear rate γ̇ {UNITLESS}",
-    "sigma": f"shear stress σ {UNITLESS}",
-    "sigma_e": f"elastic stress σᵉ {UNITLESS}",
+    "t": f"time t {TIME}",
+    "y": f"position across the gap y {LENGTH}",
+    "v": "velocity v (length/time)",
+    "gamma_dot": f"shear rate γ̇ {RATE}",
+    "sigma": f"shear stress σ {STRESS}",
+    "sigma_e": f"elastic stress σᵉ {STRESS}",
     "eps_e": f"elastic strain εₑ {UNITLESS}",
     "eps_d": f"strain εd {UNITLESS}",
-    "T_m": f"meso-temperature T_m {UNITLESS}",
-    "theta": f"θ = T_m² {UNITLESS}",
+    "T_m": f"meso-temperature T_m {RATE}",
+    "theta": "θ = T_m² (1/time²)",
     "rho2": f"structure density ρ₂ {UNITLESS}",
-    "dissipation": f"dissipation rate {UNITLESS}",
-    "wall_stress": f"wall stress Σ {UNITLESS}",
-    "wall_velocity": f"wall velocity V {UNITLESS}",
-    "apparent_rate": f"apparent rate V/(2L) {UNITLESS}",
-    "band_width": f"band width d {UNITLESS}",
+    "dissipation": "dissipation rate (stress/time)",
+    "wall_stress": f"wall stress Σ {STRESS}",
+    "wall_velocity": "wall velocity V (length/time)",
+    "apparent_rate": f"apparent rate V/(2L) {RATE}",
+    "band_width": f"band width d {LENGTH}",
     "eps_e_mean": f"mean elastic strain ⟨εₑ⟩ {UNITLESS}",
-    "T_m_mean": f"mean meso-temperature ⟨T_m⟩ {UNITLESS}",
-    "energy_residual": "relative energy residual",
-    "N1": f"first normal stress difference N₁ {UNITLESS}",
+    "T_m_mean": f"mean meso-temperature ⟨T_m⟩ {RATE}",
+    "energy_residual": "relative energy residual (dimensionless)",
+    "N1": f"first normal stress difference N₁ {STRESS}",
     "strain": f"strain γ {UNITLESS}",
+    "d": f"band width d {LENGTH}",
+    "G1": f"storage modulus G′ {STRESS}",
+    "G2": f"loss modulus G″ {STRESS}",
+    "residual": "relative energy residual (dimensionless)",
+    "phase_speed": "phase speed (length/time)",
+    "decay_length": f"decay length {LENGTH}",
+    "length": f"decay length {LENGTH}",
 }
 
 _FIG_RE = re.compile(r"\b(?:Fig(?:ure|s)?\.?|Figs?\.)\s*\(?\d+[a-z]?(?:\([a-z]\))?", re.IGNORECASE)
+_EQ_RE = re.compile(r"\bEqs?\.\s*\(\d+[a-z]?\)(?:\s*[-–]\s*\(\d+[a-z]?\))?")
 
 
 def label(name: str) -> str:
@@ -54,10 +68,10 @@ def label(name: str) -> str:
 
 
 def paper_figure(description: str | None) -> str | None:
-    """'Fig. 7' if the case description names a paper figure, else None."""
+    """'Fig. 7' if the case description names a paper figure (else an equation, 'Eq. (39)'), or None."""
     if not description:
         return None
-    m = _FIG_RE.search(description)
+    m = _FIG_RE.search(description) or _EQ_RE.search(description)
     return m.group(0) if m else None
 
 

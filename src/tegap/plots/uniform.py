@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from tegap.plots.common import (
-    UNITLESS,
+    RATE,
     finite,
     get,
     label,
@@ -91,7 +91,7 @@ def plot_main_curve(
         ax.plot(t[m], np.abs(h[col][m]), lw=1.8)
         set_log_if_positive(ax, "x", t[m])
         set_log_if_positive(ax, "y", np.abs(h[col][m]))
-        ax.set_ylabel(f"shear rate |γ̇| {UNITLESS}")
+        ax.set_ylabel(f"shear rate |γ̇| {RATE}")
     else:
         col, what = "sigma", "Stress response"
         m = finite(t, h[col])
@@ -157,6 +157,11 @@ def plot_flow_curve(
         if get(case, "material.relaxation.law") == "constant" and tau:
             eta0 = K * float(tau) + eta
             ax.plot(g, eta0 * g, "k:", lw=1.0, label=f"(Kτ + η)γ̇ = {eta0:.3g}γ̇")
+        elif gd.size >= 2 and gd[1] > gd[0]:
+            slope = np.log(sig[1] / sig[0]) / np.log(gd[1] / gd[0])
+            if abs(slope - 1.0) < 0.05:  # Newtonian at the lowest rates: η₀ from the data
+                eta0 = sig[0] / gd[0]
+                ax.plot(g, eta0 * g, "k:", lw=1.0, label=f"η₀γ̇, η₀ = {eta0:.3g} (lowest rate)")
         plateau, how = _plateau(case, h)
         if np.isfinite(plateau) and plateau > 0:
             ax.axhline(plateau, color="C3", ls="-.", lw=1.0, label=f"{how} = {plateau:.3g}")

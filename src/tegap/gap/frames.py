@@ -1,0 +1,112 @@
+"""Frames (tegap.results.Frame) of the gap solver: history scalars and profiles on the vertices.
+
+Point data on the vertices for every VTU_FIELDS name: v and θ are nodal; the DG fields and the
+pointwise derived ones (γ̇, ε, ε_d, σ = σ^e + ηγ̇, σ^e, ρ₂, dissipation) are evaluated at the element
+end points and averaged over the (one or two) elements meeting at a vertex. Cell data: element means.
+`dissipation` is the mechanical dissipation density 2ηγ̇² + (2/τ)(σ^eε + σ^e_11ε_d) (MODEL.md §2.7).
+band_width: total length of the elements whose mean |γ̇| ≥ threshold × max (half maximum by default).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from tegap.gap.problem import GapProblem
+from tegap.gap.residual import Residual, point_fields
+from tegap.results import GAP_COLUMNS, Frame
+
+EXTRA_COLUMNS = (
+    "gamma_dot_max",
+    "sigma_mean",
+    "E_kin",
+    "E_el",
+    "E_m",
+    "work_in",
+)
+COLUMNS = GAP_COLUMNS + EXTRA_COLUMNS
+
+
+def _pointwise(P: GapProblem, ps, sc, y: np.ndarray) -> dict:
+    f = point_fields(P, ps, sc, y)
+    m = P.model
+    gd = f["gd"]
+    sig_e = f["st"]["sig"]
+    diss = m.dissipation(f["e"], f["ed"], f["th"], gd, sc.K, sc.lam)
+    return {
+        "gamma_dot": gd,
+        "eps_e": f["e"],
+        "eps_d": f["ed"],
+        "sigma_e": sig_e,
+        "sigma": sig_e + m.eta * gd,
+        "rho2": np.broadcast_to(sc.rho2, gd.shape),
+        "dissipation": diss["viscous"] + diss["elastic"],
+        "T_m_q": np.sqrt(np.maximum(f["th"], 0.0)),
+    }
+
+
+def band_width(P: GapProblem, gd_cell: np.ndarray, threshold: float) -> float:
+    """Length of the region where the element-mean |γ̇| ≥ threshold · max|γ̇| (0 at rest)."""
+    a = np.abs(gd_cell)
+    top = a.max() if a.size else 0.0
+    if top <= 0:
+        return 0.0
+    return float(np.sum(P.mesh.h[a >= threshold * top]))
+
+
+def make_frame(P: GapProblem, R: Residual, t: float, y: np.ndarray, yp: np.ndarray) -> Frame:
+    """The frame at time t from the IDA state (y, ẏ)."""
+    lay = P.layout
+    _, wall = R.evaluate(t, y, yp)
+    ends = _pointwise(P, P.ends, P.se, y)
+    quad = _pointwise(P, P.quad, P.sq, y)
+    ne = P.mesh.n_elements
+    h = P.mesh.h
+    L = P.L
+
+    cell = {}
+    for name in ("gamma_dot", "eps_e", "eps_d", "sigma", "sigma_e", "rho2", "dissipation"):
+        cell[name] = P.quad.per_element(quad[name]) / h
+    nv = ne + 1
+    count = np.zeros(nv)
+    count[:-1] += 1
+    count[1:] += 1
+    point = {}
+    for name in ("gamma_dot", "eps_e", "eps_d", "sigma", "sigma_e", "rho2", "dissipation"):
+        val = np.asarray(ends[name]).reshape(ne, 2)
+        acc = np.zeros(nv)
+        acc[:-1] += val[:, 0]
+        acc[1:] += val[:, 1]
+        point[name] = acc / count
+    point["v"] = y[lay.v_nodes].copy()
+    point["theta"] = y[lay.theta_nodes].copy()
+    point["T_m"] = np.sqrt(np.maximum(point["theta"], 0.0))
+
+    bud = R.budget(y)
+    V = float(y[lay.v_upper])
+    threshold = 0.5
+    bw = P.case.analysis.band_width
+    if bw is not None:
+        threshold = bw.threshold
+    scalars = {
+        "t": float(t),
+        "wall_velocity": V,
+        "wall_stress": wall["sigma_L"],
+        "apparent_rate": V / L,
+        "eps_e_mean": float(np.sum(P.quad.w * quad["eps_e"]) / L),
+        "T_m_mean": float(np.sum(P.quad.w * quad["T_m_q"]) / L),
+        "band_width": band_width(P, cell["gamma_dot"], threshold),
+        "energy_residual": bud["residual"],
+        "gamma_dot_max": float(np.max(np.abs(cell["gamma_dot"]))),
+        "sigma_mean": float(np.sum(P.quad.w * quad["sigma"]) / L),
+        "E_kin": bud["E_kin"],
+        "E_el": bud["E_el"],
+        "E_m": bud["E_m"],
+        "work_in": bud["work_in"],
+    }
+    return Frame(
+        t=float(t),
+        scalars=scalars,
+        y_nodes=P.mesh.nodes.copy(),
+        point_data=point,
+        cell_data=cell,
+    )

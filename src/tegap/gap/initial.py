@@ -1,0 +1,144 @@
+"""Initial state of the gap problem (`initial:` section; MODEL.md §2, §4 U1).
+
+ε, ε_d and T_m: numbers or profiles, interpolated at their dof locations (θ = T_m²). `critical: true`
+starts each point in the steady state of the initial drive: rate control γ̇₀ = V(0)/(2L), T_m = f|γ̇₀|,
+ε from Eq. (5) (co-rotational) or ε = γ̇₀τ (small strain); stress control takes the largest γ̇₀ with
+K(ρ₂)ε^c(γ̇₀) + ηγ̇₀ = Σ(0) (the fluid branch). `perturbation` adds seeded uniform noise in
+[−a, a] (× the value when relative) to T_m, ε or v (np.random.default_rng(seed): reproducible).
+v starts homogeneous, v = 2γ̇ᵢy, with γ̇ᵢ from the drive *before* t = 0 (`drive.initial_value`, else
+the constant value): a wall that starts from rest needs a protocol or `initial_value: 0`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from tegap.gap import profiles
+from tegap.gap.problem import GapProblem
+from tegap.model import strain
+
+
+def _dof_positions(P: GapProblem, basis, owner_inward: bool) -> np.ndarray:
+    y = basis.doflocs[0].copy()
+    if owner_inward:
+        mid = P.mesh.midpoints
+        for i in range(basis.element_dofs.shape[0]):
+            d = basis.element_dofs[i]
+            y[d] = y[d] + 1e-9 * (mid - y[d])
+    return y
+
+
+def _scales_at(P: GapProblem, y: np.ndarray):
+    from tegap.gap.problem import _scales
+
+    return _scales(P.model.material, y)
+
+
+def _critical(P: GapProblem, y: np.ndarray, gd0: float | None, sigma0: float | None):
+    """(ε, ε_d, θ, γ̇) of the critical state at positions y."""
+    m = P.model
+    f = m.material.meso.f
+    sc = _scales_at(P, y)
+
+    def state(gd):
+        th = (f * gd) ** 2
+        g, _ = m.inv_tau(th, sc.lam)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            x = np.where(g > 0, gd / np.where(g > 0, g, 1.0), 0.0)
+        if m.corotational:
+            e, ed = strain.critical_state(x)
+        else:
+            e, ed = x, np.zeros_like(x)
+        return e, ed, th
+
+    if gd0 is not None:
+        gd = np.full(y.shape, gd0)
+    else:
+        gd = _stress_rate(P, sc, sigma0, state)
+    e, ed, th = state(gd)
+    return e, ed, th, gd
+
+
+def _stress_rate(P, sc, sigma0, state) -> np.ndarray:
+    """Largest γ̇ ≥ 0 with Kε^c(γ̇) + ηγ̇ = Σ at every point (grid scan, then bisection)."""
+    m = P.model
+    top = abs(sigma0) / m.eta if m.eta > 0 else abs(sigma0) / m.K * 1e3
+    grid = np.concatenate([[0.0], np.geomspace(top * 1e-10, top, 400)])
+
+    def F(gd):
+        e, ed, th = state(gd)
+        return m.stress(e, ed, th, sc.K)["sig"] + m.eta * gd - abs(sigma0)
+
+    vals = np.array([F(np.full(sc.K.shape, gv)) for gv in grid])  # (ngrid, npts)
+    sgn = np.sign(vals)
+    change = (sgn[:-1] <= 0) & (sgn[1:] > 0)
+    idx = np.where(change.any(axis=0), change.shape[0] - 1 - np.argmax(change[::-1], axis=0), 0)
+    lo, hi = grid[idx], grid[idx + 1]
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        neg = F(mid) <= 0
+        lo, hi = np.where(neg, mid, lo), np.where(neg, hi, mid)
+    return np.sign(sigma0) * 0.5 * (lo + hi)
+
+
+def initial_state(P: GapProblem) -> np.ndarray:
+    """y(0) (accumulators 0, E0 filled by the caller)."""
+    case = P.case
+    ini = case.initial
+    lay = P.layout
+    m = P.model
+    y = np.zeros(lay.n)
+    yc = _dof_positions(P, P.cbasis, False)
+    yd = _dof_positions(P, P.dbasis, True)
+    L = P.L
+
+    V0 = float(P.drive.value(0.0))
+    if ini.critical:
+        if P.control == "rate":
+            e, ed, _, _ = _critical(P, yd, V0 / (2 * L), None)
+            _, _, th, _ = _critical(P, yc, V0 / (2 * L), None)
+            gdi = V0 / (2 * L)
+        else:
+            e, ed, _, gdd = _critical(P, yd, None, V0)
+            _, _, th, gdc = _critical(P, yc, None, V0)
+            gdi = float(np.mean(gdc))
+    else:
+        e = profiles.field_value(ini.eps_e, yd)
+        ed = profiles.field_value(ini.eps_d, yd)
+        tm = profiles.field_value(ini.T_m, yc)
+        th = tm * tm
+        before = float(P.drive.before)
+        if P.control == "rate":
+            gdi = before / (2 * L)
+        else:
+            sig_e = float(np.mean(m.stress(e, ed, 0.0, 1.0)["sig"])) if len(e) else 0.0
+            gdi = (before - sig_e) / m.eta if m.eta > 0 else 0.0
+    v = 2.0 * gdi * yc
+
+    pert = ini.perturbation
+    if pert is not None and pert.amplitude > 0:
+        rng = np.random.default_rng(pert.seed)
+        if pert.field == "T_m":
+            tm = np.sqrt(th)
+            noise = rng.uniform(-1.0, 1.0, tm.shape) * pert.amplitude
+            tm = np.abs(tm + (noise * tm if pert.relative else noise))
+            th = tm * tm
+        elif pert.field == "eps_e":
+            noise = rng.uniform(-1.0, 1.0, e.shape) * pert.amplitude
+            e = e + (noise * e if pert.relative else noise)
+        else:
+            noise = rng.uniform(-1.0, 1.0, v.shape) * pert.amplitude
+            v = v + (noise * v if pert.relative else noise)
+
+    y[lay.v] = v
+    y[lay.theta] = th
+    y[lay.eps] = e
+    if len(lay.eps_d):
+        y[lay.eps_d] = ed
+    y[lay.v_lower] = 0.0
+    if P.control == "rate":
+        y[lay.v_upper] = V0
+    for k, tw in enumerate(P.theta_wall):
+        if tw is not None:
+            y[lay.theta_nodes[0 if k == 0 else -1]] = tw * tw
+    return y

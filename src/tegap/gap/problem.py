@@ -1,0 +1,187 @@
+"""The discretised gap problem of one case, built once as an immutable value.
+
+`build_problem(case)` resolves the geometry (a `gap:` section, or L = 1 with 16 P1 elements for a
+uniform-form case, whose drive value γ̇ becomes V = 2γ̇L), builds the mesh with nodes at material jumps,
+the bases, the DOF layout, the point sets and the constant operators, and evaluates the frozen ρ₂
+profile with its K(ρ₂)/K and λ(ρ₂)/λ scales (`tegap.model.material.density_scale`) at the points.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import skfem
+
+from tegap.drive import DriveSignal
+from tegap.errors import CaseError
+from tegap.gap import profiles
+from tegap.gap.assemble import Operators, assemble
+from tegap.gap.mesh import GapMesh, build_mesh
+from tegap.gap.spaces import (
+    Layout,
+    PointSet,
+    build_layout,
+    elements_for,
+    intorder_for,
+    point_set,
+)
+from tegap.model import relaxation
+from tegap.model.material import MaterialModel, density_scale
+
+UNIFORM_L = 1.0
+UNIFORM_ELEMENTS = 16
+
+# A source hook (method of manufactured solutions): (t, y_points) → {"v", "eps", "eps_d", "theta"}
+# arrays at the points, added to the right-hand sides ρ∂_tv = ∂_yσ + s_v, ∂_tε = … + s_ε, …
+Sources = Callable[[float, np.ndarray], dict]
+
+
+@dataclass(frozen=True)
+class Scales:
+    """Frozen ρ₂ and the material scales at one point set."""
+
+    rho2: np.ndarray
+    K: np.ndarray
+    lam: np.ndarray
+
+
+@dataclass(frozen=True)
+class GapProblem:
+    """Everything the residual needs; immutable once built."""
+
+    case: object
+    model: MaterialModel
+    mesh: GapMesh
+    order: int
+    layout: Layout
+    ops: Operators
+    quad: PointSet  # main quadrature
+    ends: PointSet  # element end points (frames, events)
+    sq: Scales  # scales at quad points
+    se: Scales  # scales at end points
+    drive: DriveSignal
+    control: str
+    wall_mass: float
+    theta_wall: tuple[float | None, float | None]
+    acc_names: tuple[str, ...]
+    sources: Sources | None
+    cbasis: skfem.CellBasis
+    dbasis: skfem.CellBasis
+
+    @property
+    def L(self) -> float:
+        return self.mesh.L
+
+    @property
+    def rho(self) -> float:
+        return float(self.model.material.rho)
+
+    @property
+    def algebraic(self) -> np.ndarray:
+        """Indices of the algebraic unknowns: Dirichlet rows, and v everywhere when ρ = 0."""
+        lay = self.layout
+        alg = [lay.v_lower]
+        if self.control == "rate":
+            alg.append(lay.v_upper)
+        if self.rho == 0.0:
+            alg.extend(lay.v.tolist())
+            if self.control == "stress" and self.wall_mass > 0:
+                alg.remove(lay.v_upper)
+        for k, tw in enumerate(self.theta_wall):
+            if tw is not None:
+                alg.append(int(lay.theta_nodes[0 if k == 0 else -1]))
+        return np.unique(np.array(alg, dtype=int))
+
+
+def _scales(material, y: np.ndarray) -> Scales:
+    dens = material.density
+    if dens is None:
+        one = np.ones_like(y)
+        return Scales(one, one, one)
+    rho2 = profiles.evaluate(dens.profile, y)
+    K = density_scale(dens.K, rho2, material.K)
+    lam = density_scale(dens.lambda1, rho2, relaxation.prefactor(material.relaxation))
+    return Scales(rho2, np.asarray(K, float), np.asarray(lam, float))
+
+
+def _inward(ps: PointSet) -> np.ndarray:
+    """End-point coordinates nudged into their element (a step at a node is read on its own side)."""
+    y = ps.y.reshape(ps.ne, ps.nq)
+    mid = y.mean(axis=1, keepdims=True)
+    return (y + 1e-9 * (mid - y)).ravel()
+
+
+def geometry(case) -> tuple[float, int, int, float, tuple, float]:
+    """(L, elements, order, grading, refine, drive scale) of a gap or uniform-form case."""
+    if case.gap is None:
+        scale = 2.0 * UNIFORM_L if case.drive.control == "rate" else 1.0
+        return UNIFORM_L, UNIFORM_ELEMENTS, 1, 1.0, (), scale
+    g = case.gap
+    return g.L, g.elements, g.order, g.grading, g.refine, 1.0
+
+
+def accumulator_names(material) -> tuple[str, ...]:
+    """Element-local energy terms integrated alongside the state (MODEL.md §2.7)."""
+    names = ["dissipated_elastic", "dissipated_meso"]
+    if material.meso.T1 is not None:
+        names.append("heating_lost")
+    if material.elasticity.law == "aging":
+        names.append("aging_source")
+    if material.strain_diffusion > 0:
+        names.append("dissipated_strain_diffusion")
+    return tuple(names)
+
+
+def build_problem(case, *, sources: Sources | None = None, order: int | None = None) -> GapProblem:
+    """Discretise one case (see module docstring). `order` overrides `gap.order` (tests)."""
+    m = case.material
+    if m.density is not None and m.density.mode == "mobile":
+        raise CaseError(
+            "the gap solver does not implement a mobile density yet",
+            path="material.density.mode",
+            value="mobile",
+            has_value=True,
+            allowed="frozen",
+        )
+    if m.rho == 0 and m.eta == 0:
+        raise CaseError("rho = 0 needs eta > 0 (v is undetermined otherwise)", path="material.eta")
+    L, ne, k, grading, refine, scale = geometry(case)
+    k = order or k
+    jumps = profiles.jumps(m.density.profile) if m.density is not None else []
+    gmesh = build_mesh(L, ne, grading=grading, refine=refine, jumps=jumps)
+    ec, ed = elements_for(k)
+    io = intorder_for(k)
+    cb = skfem.Basis(gmesh.mesh, ec, intorder=io)
+    db = skfem.Basis(gmesh.mesh, ed, intorder=io)
+    endq = (np.array([[0.0, 1.0]]), np.array([0.5, 0.5]))
+    cbe = skfem.CellBasis(gmesh.mesh, ec, quadrature=endq)
+    dbe = skfem.CellBasis(gmesh.mesh, ed, quadrature=endq)
+    acc = accumulator_names(m)
+    lay = build_layout(gmesh, cb, db, m.corotational, acc)
+    ops = assemble(
+        cb, db, dbe, lay, gmesh.h, rho=m.rho, eta=m.eta, D=m.meso.D, D_e=m.strain_diffusion
+    )
+    quad = point_set(cb, db, lay)
+    ends = point_set(cbe, dbe, lay, weighted=False)
+    return GapProblem(
+        case=case,
+        model=MaterialModel(m),
+        mesh=gmesh,
+        order=k,
+        layout=lay,
+        ops=ops,
+        quad=quad,
+        ends=ends,
+        sq=_scales(m, quad.y),
+        se=_scales(m, _inward(ends)),
+        drive=DriveSignal.from_config(case.drive, scale),
+        control=case.drive.control,
+        wall_mass=float(case.drive.wall_mass),
+        theta_wall=(m.meso.wall_T_m.lower, m.meso.wall_T_m.upper),
+        acc_names=acc,
+        sources=sources,
+        cbasis=cb,
+        dbasis=db,
+    )

@@ -1,0 +1,205 @@
+"""The DAE residual F(t, y, ẏ) = M ẏ + K y − f(y) of the gap problem (MODEL.md §2, §5).
+
+Rows (weak forms in `tegap.gap.assemble`):
+    v:  ∫ρ ∂_tv φ + ∫(σ^e + ηγ̇) ∂_yφ − ∫ s_v φ = [σφ]₀ᴸ                       (Eq. (1))
+    ε:  ∫∂_tε ψ − ∫[γ̇(1 − 2ε_d) − ε/τ(θ)]ψ + D_e a_DG(ε, ψ) = 0             (Eq. (12); (3a))
+    ε_d: ∫∂_tε_d ψ − ∫[2γ̇ε − ε_d/τ(θ)]ψ + D_e a_DG(ε_d, ψ) = 0
+    θ:  ∫∂_tθ φ + D∫∂_yθ ∂_yφ + ∫ r_m h(θ)(θ − f²γ̇²) φ = wall flux            (Eq. (6)/(8), (41))
+Walls: v(0) = 0; rate control v(L) = V(t) (algebraic rows, ∂_t v there taken from the drive);
+stress control σ(L) = Σ(t) natural, with wall mass m_w ∂_tV = Σ − σ(L); prescribed T_m: θ = T_m² rows.
+The wall stress σ(L) is the consistent reaction (the v(L) row before it is replaced), so the discrete
+power balance holds to round-off. Energy accumulators (MODEL.md §2.7, docs/ARCHITECTURE.md):
+    ∂_t q_e = ∫_e D (per element and term),  ∂_t W = V σ(L),  ∂_t Q_wall = ½A · (θ-row reaction).
+All pointwise physics comes from `MaterialModel` at the quadrature points.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from tegap.gap.problem import GapProblem
+from tegap.gap.spaces import PointSet
+from tegap.model import strain
+
+
+class FieldError(FloatingPointError):
+    """A non-finite unknown met in the residual: which one."""
+
+    def __init__(self, index: int, t: float) -> None:
+        self.index = index
+        self.t = t
+        super().__init__(f"non-finite unknown {index} at t = {t}")
+
+
+def point_fields(P: GapProblem, ps: PointSet, sc, y: np.ndarray) -> dict:
+    """γ̇, θ, ε, ε_d, σ^e (dict of model.stress), 1/τ and d(1/τ)/dθ at the points of `ps`."""
+    gd = 0.5 * (ps.dV @ y)
+    th = ps.T @ y
+    e = ps.E @ y
+    ed = ps.Ed @ y if ps.Ed is not None else np.zeros_like(e)
+    st = P.model.stress(e, ed, th, sc.K)
+    g, dg = P.model.inv_tau(th, sc.lam)
+    return {"gd": gd, "th": th, "e": e, "ed": ed, "st": st, "g": g, "dg": dg}
+
+
+class Residual:
+    """Callable residual for IDA (`res` filled in place), plus the wall diagnostics it computes."""
+
+    def __init__(self, P: GapProblem) -> None:
+        self.P = P
+        lay = P.layout
+        self.v0, self.vL = lay.v_lower, lay.v_upper
+        self.theta_dir = [
+            (int(lay.theta_nodes[0 if k == 0 else -1]), tw * tw, name)
+            for k, (tw, name) in enumerate(zip(P.theta_wall, ("flux_lower", "flux_upper")))
+            if tw is not None
+        ]
+        self.half_A = 0.5 * P.model.capacity
+        self.corot = P.model.corotational
+        self.D_e = float(P.model.material.strain_diffusion)
+        if self.D_e > 0:
+            idx = np.concatenate([lay.eps, lay.eps_d])
+            owner = np.empty(P.dbasis.N, dtype=int)
+            for i in range(P.dbasis.element_dofs.shape[0]):
+                owner[P.dbasis.element_dofs[i]] = np.arange(P.mesh.n_elements)
+            owner = np.concatenate([owner, owner[: len(lay.eps_d)]])
+            Kel = P.model.K * P.quad.per_element(P.sq.K) / P.mesh.h
+            self.sd_idx, self.sd_owner, self.sd_K = idx, owner, Kel[owner]
+        self.last: dict = {}
+
+    # ------------------------------------------------------------------ pieces
+    def modified_rates(self, t: float, yp: np.ndarray) -> np.ndarray:
+        """ẏ with the Dirichlet rows' rates taken from the drive (v(0): 0, v(L): V′(t), θ: 0)."""
+        ypm = np.array(yp, dtype=float, copy=True)
+        ypm[self.v0] = 0.0
+        if self.P.control == "rate":
+            ypm[self.vL] = self.P.drive.rate(t)
+        for i, _, _ in self.theta_dir:
+            ypm[i] = 0.0
+        return ypm
+
+    def evaluate(self, t: float, y: np.ndarray, yp: np.ndarray) -> tuple[np.ndarray, dict]:
+        """The residual and the wall diagnostics (σ(L), power in, wall heat fluxes)."""
+        P = self.P
+        q, m, lay = P.quad, P.model, P.layout
+        if not np.isfinite(y).all():
+            raise FieldError(int(np.argmin(np.isfinite(y))), t)
+        ypm = self.modified_rates(t, yp)
+        f = point_fields(P, q, P.sq, y)
+        gd, th, e, ed, st, g = f["gd"], f["th"], f["e"], f["ed"], f["st"], f["g"]
+        re, rd = strain.rates(e, ed, gd, g, self.corot)
+        reac, _, _ = m.theta_local(th, gd)
+        r = P.ops.M @ ypm + P.ops.K @ y + q.dV_T @ st["sig"]
+        if P.sources is not None:
+            s = P.sources(t, q.y)
+            re = re + s.get("eps", 0.0)
+            rd = rd + s.get("eps_d", 0.0)
+            reac = reac + s.get("theta", 0.0)
+            if "v" in s:
+                r -= q.V_T @ s["v"]
+        r -= q.E_T @ re
+        if self.corot:
+            r -= q.Ed_T @ rd
+        r -= q.T_T @ reac
+
+        # walls
+        sigma_L = float(r[self.vL])
+        drive = float(P.drive.value(t))
+        if P.control == "rate":
+            r[self.vL] = y[self.vL] - drive
+            power = drive * sigma_L
+        else:
+            r[self.vL] += P.wall_mass * yp[self.vL] - drive
+            power = float(y[self.vL]) * drive
+        r[self.v0] = y[self.v0]
+        fluxes = {"flux_lower": 0.0, "flux_upper": 0.0}
+        for i, val, name in self.theta_dir:
+            fluxes[name] = self.half_A * float(r[i])
+            r[i] = y[i] - val
+
+        # energy accumulators
+        diss = m.dissipation(e, ed, th, gd, P.sq.K, P.sq.lam)
+        acc = lay.acc
+        r[acc["dissipated_elastic"]] = yp[acc["dissipated_elastic"]] - q.per_element(
+            diss["elastic"]
+        )
+        r[acc["dissipated_meso"]] = yp[acc["dissipated_meso"]] - q.per_element(diss["meso"])
+        if "heating_lost" in acc:
+            r[acc["heating_lost"]] = yp[acc["heating_lost"]] - q.per_element(diss["heating_lost"])
+        if "aging_source" in acc:
+            src = m.aging_source(e, ed, th, q.T @ ypm, P.sq.K)
+            r[acc["aging_source"]] = yp[acc["aging_source"]] - q.per_element(src)
+        if "dissipated_strain_diffusion" in acc:
+            r[acc["dissipated_strain_diffusion"]] = yp[
+                acc["dissipated_strain_diffusion"]
+            ] - self.strain_diffusion_power(y)
+        gl = lay.glob
+        r[gl["work"]] = yp[gl["work"]] - power
+        r[gl["work_abs"]] = yp[gl["work_abs"]] - abs(power)
+        r[gl["flux_lower"]] = yp[gl["flux_lower"]] - fluxes["flux_lower"]
+        r[gl["flux_upper"]] = yp[gl["flux_upper"]] - fluxes["flux_upper"]
+        r[gl["E0"]] = yp[gl["E0"]]
+        return r, {"sigma_L": sigma_L, "power": power, "drive": drive, **fluxes}
+
+    def strain_diffusion_power(self, y: np.ndarray) -> np.ndarray:
+        """Per element 2D_e Σ_i K_i ε_i (a_DG ε)_i: the power of +D_e∂²ε against σ^e (K per element)."""
+        ae = self.P.ops.Adg @ y
+        i = self.sd_idx
+        contrib = 2.0 * self.D_e * self.sd_K * y[i] * ae[i]
+        return np.bincount(self.sd_owner, contrib, minlength=self.P.mesh.n_elements)
+
+    def __call__(self, t: float, y: np.ndarray, yp: np.ndarray, res: np.ndarray) -> None:
+        r, _ = self.evaluate(t, y, yp)
+        res[:] = r
+
+    # ------------------------------------------------------------------ energy
+    def energies(self, y: np.ndarray) -> dict:
+        """E_kin = ½ρ vᵀM v + ½m_wV², E_el = ∫w_el, E_m = ∫½Aθ (MODEL.md §2.7)."""
+        P = self.P
+        q = P.quad
+        f = point_fields(P, q, P.sq, y)
+        v = y
+        e_kin = 0.5 * P.rho * float(v @ (P.ops.Mv @ v)) + 0.5 * P.wall_mass * float(y[self.vL]) ** 2
+        e_el = float(np.sum(q.w * P.model.elastic_energy(f["e"], f["ed"], f["th"], P.sq.K)))
+        e_m = float(np.sum(q.w * P.model.meso_energy(f["th"])))
+        return {"E_kin": e_kin, "E_el": e_el, "E_m": e_m, "E": e_kin + e_el + e_m}
+
+    def budget(self, y: np.ndarray) -> dict:
+        """Every term of the energy budget and its relative residual (docs/ARCHITECTURE.md)."""
+        P = self.P
+        lay = P.layout
+        en = self.energies(y)
+        terms = {name: float(np.sum(y[idx])) for name, idx in lay.acc.items()}
+        gl = lay.glob
+        work = float(y[gl["work"]])
+        heat = float(y[gl["flux_lower"]] + y[gl["flux_upper"]])
+        E0 = float(y[gl["E0"]])
+        sign = {
+            "dissipated_elastic": -1.0,
+            "dissipated_meso": -1.0,
+            "heating_lost": -1.0,
+            "dissipated_strain_diffusion": -1.0,
+            "aging_source": 1.0,
+        }
+        balance = work + heat + sum(sign[k] * v for k, v in terms.items())
+        absolute = en["E"] - E0 - balance
+        dissipated = sum(v for k, v in terms.items() if sign[k] < 0)
+        scale = max(
+            abs(E0),
+            abs(en["E"]),
+            float(y[gl["work_abs"]]) + abs(heat),
+            abs(dissipated),
+            abs(terms.get("aging_source", 0.0)),
+        )
+        absolute = float(absolute)
+        rel = absolute / scale if scale > 0 else 0.0
+        return {
+            "residual": rel,
+            "residual_abs": absolute,
+            "work_in": work,
+            "work_abs": float(y[gl["work_abs"]]),
+            "wall_heat_in": heat,
+            **terms,
+            **en,
+            "E0": E0,
+        }

@@ -1,0 +1,130 @@
+"""`tegap.gap.solve`: the finite-element gap solver (docs/ARCHITECTURE.md "Solver contract").
+
+    ρ ∂_t v = ∂_y σ,  σ = σ^e + ηγ̇,  γ̇ = ½∂_y v                                  (Eq. (1))
+    ∂_t ε = γ̇(1 − 2ε_d) − ε/τ + D_e∂²ε,  ∂_t ε_d = 2γ̇ε − ε_d/τ + D_e∂²ε_d       (Eq. (12); (3a))
+    ∂_t θ = D ∂²θ − r_m h(θ)(θ − f²γ̇²),  θ = T_m²                               (Eq. (6)/(8), (41))
+on 0 ≤ y ≤ L, rate control v(L) = V(t) or stress control σ(L) = Σ(t) (MODEL.md §2).
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable
+
+import numpy as np
+
+from tegap.drive import output_times, segments
+from tegap.errors import RunFailure
+from tegap.gap.frames import COLUMNS, make_frame
+from tegap.gap.initial import initial_state
+from tegap.gap.problem import GapProblem, Sources, build_problem
+from tegap.gap.residual import Residual
+from tegap.gap.stepper import Outcome, Stepper
+from tegap.results import Final, Observer, RunMeta
+
+log = logging.getLogger(__name__)
+
+Checkpoint = Callable[[float, np.ndarray, np.ndarray], None]
+
+
+def _legs(case, P: GapProblem, t_start: float | None):
+    t_out = output_times(case.output.times, case.time.t_end)
+    legs = segments(t_out, P.drive.breakpoints(case.time.t_end))
+    if t_start is None:
+        return t_out, legs
+    kept = []
+    for leg in legs:
+        if leg[-1] <= t_start:
+            continue
+        if leg[0] < t_start:
+            leg = np.concatenate([[t_start], leg[leg > t_start]])
+        kept.append(leg)
+    return t_out, kept
+
+
+def run_problem(
+    P: GapProblem,
+    observer: Observer,
+    *,
+    checkpoint: Checkpoint | None = None,
+    restart: tuple[float, np.ndarray, np.ndarray] | None = None,
+) -> tuple[Final, Outcome]:
+    """Integrate a built problem; returns the Final and the stepper outcome (final y, ẏ)."""
+    case = P.case
+    R = Residual(P)
+    observer.start(RunMeta(case=case, solver="gap", columns=COLUMNS))
+    t_start = None if restart is None else float(restart[0])
+    t_out, legs = _legs(case, P, t_start)
+    if restart is None:
+        y0 = initial_state(P)
+        yp0 = np.zeros_like(y0)
+    else:
+        y0 = np.array(restart[1], dtype=float)
+        yp0 = np.array(restart[2], dtype=float)
+        if y0.shape != (P.layout.n,):
+            raise RunFailure(
+                f"restart state has {y0.size} unknowns, the problem {P.layout.n}", t=t_start
+            )
+
+    def emit(t, y, yp):
+        frame = make_frame(P, R, t, y, yp)
+        observer.frame(frame)
+        log.info(
+            "t = %.6g  wall stress %.6g  band %.4g",
+            t,
+            frame.scalars["wall_stress"],
+            frame.scalars["band_width"],
+        )
+        if checkpoint is not None:
+            checkpoint(float(t), y.copy(), yp.copy())
+
+    stepper = Stepper(P, R)
+    if not legs:
+        raise RunFailure("nothing to integrate after the restart time", t=t_start)
+    with np.errstate(under="ignore"):
+        out = stepper.run(legs, y0, yp0, emit, first=restart is None, t_out=t_out)
+        _, wall = R.evaluate(out.t, out.y, out.yp)
+        energy = R.budget(out.y)
+    V = float(out.y[P.layout.v_upper])
+    final = {
+        "t": float(out.t),
+        "wall_stress": wall["sigma_L"],
+        "wall_velocity": V,
+        "apparent_rate": V / P.L,
+    }
+    stats = {
+        "steps": out.steps,
+        "rhs_evals": out.nfev,
+        "jac_evals": out.njev,
+        "wall_time_s": out.wall_time,
+    }
+    extra = {
+        "events": out.events,
+        "static_yield": out.static_yield,
+        "mesh": {
+            "elements": P.mesh.n_elements,
+            "order": P.order,
+            "unknowns": P.layout.n,
+            "lband": out.band[0],
+            "uband": out.band[1],
+        },
+    }
+    return Final(final=final, energy=energy, stats=stats, extra=extra), out
+
+
+def solve(
+    case,
+    observer: Observer,
+    *,
+    checkpoint: Checkpoint | None = None,
+    restart: tuple[float, np.ndarray, np.ndarray] | None = None,
+    sources: Sources | None = None,
+) -> Final:
+    """Run one case on the FE gap solver (see module docstring).
+
+    `checkpoint(t, y, ẏ)` is called at every output time; `restart=(t, y, ẏ)` continues from such a
+    state (frames after t only). `sources` is the manufactured-solution hook (tests).
+    """
+    P = build_problem(case, sources=sources)
+    final, _ = run_problem(P, observer, checkpoint=checkpoint, restart=restart)
+    return final

@@ -1,0 +1,270 @@
+"""Time stepping with SUNDIALS IDA (scikit-sundae), leg by leg between drive breakpoints.
+
+IDA solves F(t, y, ẏ) = 0 (`tegap.gap.residual`) with the banded direct solver and SUNDIALS' own banded
+difference-quotient Jacobian (`linsolver='band'`, `jacfn=None`: MODEL.md §6 — a Python jacfn would be
+handed a dense N × N array). Consistent initial values come from IDACalcIC (`calc_initcond='yp0'`:
+algebraic y and differential ẏ). Output times are reached by IDA's interpolation (`tstop` = leg end,
+never by shortening steps); every leg restarts the integrator at a drive jump.
+
+Events (root functions, evaluated once per step and during root finding):
+  0, 1  band edge at the lower / upper wall: γ̇_wall² − ¼ max γ̇² changes sign (recorded);
+  2     static yield of the quartic energy, Eq. (18): min (1 − s/s_Y) reaches 0 (terminal).
+"""
+
+from __future__ import annotations
+
+import logging
+import time as _time
+from dataclasses import dataclass, field
+
+import numpy as np
+from sksundae.ida import IDA
+
+from tegap.errors import RunFailure
+from tegap.gap.problem import GapProblem
+from tegap.gap.residual import FieldError, Residual, point_fields
+from tegap.model import elasticity
+
+log = logging.getLogger(__name__)
+
+ROOT_RETURN = 2
+FIELD_NAMES = {"theta": "T_m", "v": "v", "eps": "eps_e", "eps_d": "eps_d", "energy": "energy"}
+
+
+def bandwidth(P: GapProblem) -> tuple[int, int]:
+    """(lower, upper) half-bandwidth of the Jacobian from the structural coupling of the unknowns."""
+    lay = P.layout
+    q = P.quad
+    ne = P.mesh.n_elements
+    mats = [q.V, q.dV, q.T, q.E] + ([q.Ed] if q.Ed is not None else [])
+    nz = sum(abs(A) for A in mats).tocoo()
+    elem = nz.row // q.nq
+    lo = np.full(ne, lay.n)
+    hi = np.full(ne, -1)
+    np.minimum.at(lo, elem, nz.col)
+    np.maximum.at(hi, elem, nz.col)
+    for idx in lay.acc.values():
+        lo = np.minimum(lo, idx)
+        hi = np.maximum(hi, idx)
+    width = int(np.max(hi - lo))
+    # wall rows: work/flux scalars couple to the first/last element's unknowns
+    gl = lay.glob
+    up = max(gl[k] for k in ("flux_upper", "work", "work_abs", "E0"))
+    width = max(width, up - int(lo[-1]), int(hi[0]) - gl["flux_lower"])
+    for A in (P.ops.M, P.ops.K):
+        c = A.tocoo()
+        if c.nnz:
+            width = max(width, int(np.max(np.abs(c.row - c.col))))
+    return width, width
+
+
+@dataclass
+class Outcome:
+    """What the stepper hands back to `solve`."""
+
+    t: float
+    y: np.ndarray
+    yp: np.ndarray
+    steps: int = 0
+    nfev: int = 0
+    njev: int = 0
+    wall_time: float = 0.0
+    events: list = field(default_factory=list)
+    static_yield: dict | None = None
+    band: tuple[int, int] = (0, 0)
+
+
+def _locate(P: GapProblem, y, yp, rtol, atol) -> tuple[float | None, str | None]:
+    lay = P.layout
+    bad = ~np.isfinite(y) | ~np.isfinite(yp)
+    if bad.any():
+        i = int(np.argmax(bad))
+    else:
+        sc = np.abs(yp) / (atol + rtol * np.abs(y))
+        sc[lay.field == "energy"] = -1.0
+        i = int(np.argmax(sc))
+    return float(lay.pos[i]), FIELD_NAMES.get(lay.field[i], lay.field[i])
+
+
+class Stepper:
+    """Integrates one problem over the output legs, calling `emit(t, y, yp)` at the output times."""
+
+    def __init__(self, P: GapProblem, R: Residual) -> None:
+        self.P = P
+        self.R = R
+        tm = P.case.time
+        self.rtol = tm.rtol
+        self.atol = tm.atol
+        self.band = bandwidth(P)
+        self.quartic = P.model.quartic_K2 is not None
+        self._t_seen = -np.inf
+        self.steps = 0
+        ev = self._events
+        ev.terminal = [False, False, True]
+        ev.direction = [0, 0, -1]
+        self.ida = IDA(
+            R,
+            rtol=tm.rtol,
+            atol=tm.atol,
+            linsolver="band",
+            lband=self.band[0],
+            uband=self.band[1],
+            algebraic_idx=P.algebraic,
+            calc_initcond="yp0",
+            calc_init_dt=1e-6 * max(tm.t_end, 1e-300),
+            max_step=tm.max_step or 0.0,
+            max_num_steps=tm.max_steps,
+            eventsfn=ev,
+            num_events=3,
+        )
+
+    # root functions: a plain function (scikit-sundae sets attributes on it)
+    def _make_events(self):
+        P = self.P
+
+        def events(t, y, yp, out):
+            if t > self._t_seen:
+                self._t_seen = t
+                self.steps += 1
+            f = point_fields(P, P.quad, P.sq, y)
+            gde = P.quad.per_element(f["gd"]) / P.mesh.h
+            top = np.max(gde * gde)
+            out[0] = gde[0] ** 2 - 0.25 * top
+            out[1] = gde[-1] ** 2 - 0.25 * top
+            if self.quartic:
+                mat = P.model
+                K1 = mat.K * P.sq.K
+                out[2] = float(np.min(elasticity.yield_margin(f["e"], f["ed"], K1, mat.quartic_K2)))
+            else:
+                out[2] = 1.0
+
+        return events
+
+    @property
+    def _events(self):
+        if not hasattr(self, "_ev"):
+            self._ev = self._make_events()
+        return self._ev
+
+    def _fail(self, reason: str, t, y, yp, field_: str | None = None, pos=None, kind="diverged"):
+        if pos is None and y is not None:
+            pos, fld = _locate(self.P, y, yp, self.rtol, self.atol)
+            field_ = field_ or fld
+        return RunFailure(reason, t=t, y=pos, field=field_, kind=kind)
+
+    def _check_theta(self, t, y):
+        th = y[self.P.layout.theta]
+        tol = 10.0 * (self.atol + self.rtol * float(np.max(np.abs(th))))
+        i = int(np.argmin(th))
+        if th[i] < -tol:
+            pos = float(self.P.layout.pos[self.P.layout.theta[i]])
+            raise RunFailure(
+                f"meso-temperature θ = T_m² < 0 ({th[i]:.3g})",
+                t=t,
+                y=pos,
+                field="T_m",
+                kind="theta_negative",
+            )
+
+    def _set_walls(self, t: float, y: np.ndarray) -> None:
+        P = self.P
+        lay = P.layout
+        y[lay.v_lower] = 0.0
+        if P.control == "rate":
+            y[lay.v_upper] = float(P.drive.value(t))
+        for k, tw in enumerate(P.theta_wall):
+            if tw is not None:
+                y[lay.theta_nodes[0 if k == 0 else -1]] = tw * tw
+
+    def run(self, legs, y, yp, emit, first: bool, t_out: np.ndarray) -> Outcome:
+        """Integrate over `legs` (arrays of times; leg[0] is the start). `first`: leg 0 starts the run
+        (its start is an output time and E0 is set there). Frames at a jump carry the state after it."""
+
+        def is_out(t: float) -> bool:
+            return bool(np.any(np.isclose(t_out, t, rtol=1e-12, atol=1e-300)))
+
+        P = self.P
+        gl = P.layout.glob
+        out = Outcome(t=float(legs[0][0]), y=y, yp=yp, band=self.band)
+        t0_wall = _time.perf_counter()
+        nfev = njev = 0
+        y = np.array(y, dtype=float)
+        yp = np.array(yp, dtype=float)
+        for k, leg in enumerate(legs):
+            t0 = float(leg[0])
+            y_old = y.copy()
+            self._set_walls(t0, y)
+            if first and k == 0:
+                y[gl["E0"]] = self.R.energies(y)["E"]
+            else:
+                jump = self.R.energies(y)["E"] - self.R.energies(y_old)["E"]
+                y[gl["work"]] += jump  # impulsive work of a velocity jump (ρ > 0, rate control)
+                y[gl["work_abs"]] += abs(jump)
+            try:
+                res = self.ida.init_step(t0, y, yp)
+            except FieldError as exc:
+                raise self._fail("non-finite value", t0, y, yp) from exc
+            except (RuntimeError, FloatingPointError) as exc:
+                raise self._fail(f"no consistent initial state ({exc})", t0, y, yp) from exc
+            if not res.success:
+                raise self._fail(f"no consistent initial state: {res.message}", t0, y, yp)
+            y, yp = res.y.copy(), res.yp.copy()
+            if (first and k == 0) or (k > 0 and is_out(t0)):
+                self._check_theta(t0, y)
+                emit(t0, y, yp)
+            t_end_leg = float(leg[-1])
+            for t_target in leg[1:]:
+                while True:
+                    try:
+                        res = self.ida.step(float(t_target), tstop=t_end_leg)
+                    except FieldError as exc:
+                        raise self._fail(
+                            "non-finite value",
+                            exc.t,
+                            None,
+                            None,
+                            pos=float(P.layout.pos[exc.index]),
+                            field_=FIELD_NAMES.get(P.layout.field[exc.index]),
+                        ) from exc
+                    except FloatingPointError as exc:
+                        raise self._fail(
+                            f"floating-point error ({exc})", self._t_seen, y, yp
+                        ) from exc
+                    if not res.success:
+                        raise self._fail(f"IDA: {res.message}", float(res.t), res.y, res.yp)
+                    y, yp = res.y.copy(), res.yp.copy()
+                    if res.status != ROOT_RETURN:
+                        break
+                    which = res.i_events[-1]
+                    te = float(res.t)
+                    for j, wall in ((0, "lower"), (1, "upper")):
+                        if which[j] != 0:
+                            kind = "reached" if which[j] > 0 else "left"
+                            out.events.append({"event": f"band_{kind}_{wall}_wall", "t": te})
+                            log.info("band edge %s the %s wall at t = %.6g", kind, wall, te)
+                    if which[2] != 0:
+                        f = point_fields(P, P.quad, P.sq, y)
+                        m = elasticity.yield_margin(
+                            f["e"], f["ed"], P.model.K * P.sq.K, P.model.quartic_K2
+                        )
+                        i = int(np.argmin(m))
+                        out.static_yield = {"t": te, "y": float(P.quad.y[i])}
+                        log.info("static yield (Eq. (18)) at t = %.6g, y = %.6g", te, P.quad.y[i])
+                        emit(te, y, yp)
+                        out.t, out.y, out.yp = te, y, yp
+                        nfev += res.nfev
+                        njev += res.njev
+                        out.nfev, out.njev, out.steps = nfev, njev, self.steps
+                        out.wall_time = _time.perf_counter() - t0_wall
+                        return out
+                self._check_theta(float(res.t), y)
+                last = t_target == t_end_leg and k == len(legs) - 1
+                if (t_target != t_end_leg or last) and is_out(float(t_target)):
+                    emit(float(t_target), y, yp)
+            nfev += res.nfev
+            njev += res.njev
+            out.t = t_end_leg
+        out.y, out.yp = y, yp
+        out.nfev, out.njev, out.steps = nfev, njev, self.steps
+        out.wall_time = _time.perf_counter() - t0_wall
+        return out

@@ -268,3 +268,12 @@ def test_wave_satisfies_telegraph_dispersion_and_kelvin_voigt():
     eta = 0.4
     qv = ag.telegraph_wavenumber(omega, K, rho, math.inf, eta=eta)
     assert abs(qv * qv - 2 * rho * omega**2 / (K - 1j * omega * eta)) < 1e-12 * abs(qv) ** 2
+
+
+def test_shear_band_bundle_consistent():
+    sb = ag.shear_band(V=40.0, **P, D=1.0, r_m=1.0, L=100.0)
+    sig, gdF = ag.equal_area_stress(**P)
+    assert sb["sigma_star"] == sig and sb["gamma_dot_F"] == gdF
+    assert sb["d"] == pytest.approx(40.0 / (2 * gdF))
+    assert sb["V_localize"] == pytest.approx(2 * 0.5 * 100.0)
+    assert ag.shear_band(V=1e4, **P, D=1.0, r_m=1.0, L=100.0)["d"] == 100.0

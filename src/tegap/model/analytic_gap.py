@@ -9,7 +9,7 @@ Everything here is small strain (`corotational: false`, Eq. (3a)) with linear el
 otherwise, and uses the hybrid law of Eq. (11), 1/τ = λ₁T_m²/(T₀ + T_m), or its T_m ≫ T₀ limit λ₁T_m.
 
 * S1 (shear band, paper Sec. "Shear Band", Fig. 7): `hybrid_flow_curve`, `hybrid_fluid_rate`,
-  `equal_area_stress`, `band_width`, `gamma_dot_min`, `healing_length`.
+  `equal_area_stress`, `band_width`, `gamma_dot_min`, `healing_length`, `shear_band` (all at once).
 * S2 (nonlocal fluidization, Eq. (cr1)): `nonlocal_decay`.
 * S3 (narrow band, Eq. (cr2)): `narrow_band_stress`, `narrow_band_residual`, `narrow_band_xi_hat`.
 * S4 (damped elastic shear wave, Eq. (62)): `telegraph_wavenumber`, `shear_wave`.
@@ -208,6 +208,39 @@ def healing_length(
     exact = ell * math.sqrt(f * lambda1 * sigma * T_F / den) if den > 0 else math.inf
     approx = ell * math.sqrt(f * sigma / (eta * T_F))
     return exact, approx
+
+
+def shear_band(
+    V: float,
+    K: float,
+    eta: float,
+    lambda1: float,
+    T0: float,
+    D: float,
+    r_m: float,
+    f: float = 1.0,
+    L: float | None = None,
+) -> dict[str, float]:
+    """All S1 numbers for one wall velocity V (MODEL.md S1): {"sigma_star", "gamma_dot_F",
+    "gamma_dot_min", "sigma_min", "d" = V/(2γ̇_F) (capped at L when given), "ell", "ell_F",
+    "ell_F_approx", "V_localize" = 2γ̇_min L (start-up from rest localizes only below it; needs L)}."""
+    sig, gdF = equal_area_stress(K, eta, lambda1, T0, f)
+    ell_F, ell_F_approx = healing_length(sig, gdF, K, eta, lambda1, T0, D, r_m, f)
+    gmin = gamma_dot_min(K, eta, lambda1, T0, f)
+    d = band_width(V, gdF)
+    out = {
+        "sigma_star": sig,
+        "gamma_dot_F": gdF,
+        "gamma_dot_min": gmin,
+        "sigma_min": sigma_min(K, eta, lambda1, T0, f),
+        "d": d if L is None else min(d, L),
+        "ell": math.sqrt(D / r_m),
+        "ell_F": ell_F,
+        "ell_F_approx": ell_F_approx,
+    }
+    if L is not None:
+        out["V_localize"] = 2.0 * gmin * L
+    return out
 
 
 # ============================================================================================== S2

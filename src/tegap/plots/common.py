@@ -42,7 +42,7 @@ LABELS = {
     "dissipation": "dissipation rate (stress/time)",
     "wall_stress": f"wall stress Σ {STRESS}",
     "wall_velocity": "wall velocity V (length/time)",
-    "apparent_rate": f"apparent rate V/(2L) {RATE}",
+    "apparent_rate": f"apparent rate {RATE}",
     "band_width": f"band width d {LENGTH}",
     "eps_e_mean": f"mean elastic strain ⟨εₑ⟩ {UNITLESS}",
     "T_m_mean": f"mean meso-temperature ⟨T_m⟩ {RATE}",

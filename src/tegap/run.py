@@ -106,7 +106,7 @@ def run_case(
 
     out = Path(out_dir) if out_dir is not None else Path("runs") / case.name
     kind = choose_solver(case)
-    writer = OutputObserver(out, case, __version__)
+    writer = OutputObserver(out, case, __version__, resume=resume)
     recorder = Recorder()
     progress = Progress(quiet=quiet)
     observer = Fanout(recorder, writer, progress)
@@ -134,15 +134,15 @@ def run_case(
     observer.finish(final)
     want_plots = case.output.plots if plots is None else plots
     if want_plots:
-        _plot(out)
+        _plot(out, recorder.frames)
     return writer.summary
 
 
-def _plot(out: Path) -> None:
+def _plot(out: Path, frames: list[Frame]) -> None:
     try:
         from tegap.plots import plot_run
 
-        plot_run(out)
+        plot_run(out, frames=frames)
     except Exception as exc:  # a figure must never turn a finished run into a failure
         log.warning("figures for %s were not drawn: %s", out, exc)
 

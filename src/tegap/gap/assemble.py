@@ -58,8 +58,8 @@ def sipg(dbasis: skfem.CellBasis, dend: skfem.CellBasis, h: np.ndarray) -> sp.cs
     A = sp.lil_matrix(A)
     if ne < 2:
         return A.tocsr()
-    val = np.array([phi.value for (phi,) in dend.basis])  # (nloc, ne, 2)
-    der = np.array([phi.grad[0] for (phi,) in dend.basis])
+    val = np.array([np.asarray(phi) for (phi,) in dend.basis])  # (nloc, ne, 2)
+    der = np.array([np.asarray(phi.grad[0]) for (phi,) in dend.basis])
     pen, hf = (1.0, 0.5 * (h[:-1] + h[1:])) if nloc == 1 else (8.0, np.minimum(h[:-1], h[1:]))
     rows, cols, vals = [], [], []
     for f in range(ne - 1):

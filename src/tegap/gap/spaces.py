@@ -180,7 +180,7 @@ def _eval_matrix(basis: skfem.CellBasis, glob: np.ndarray, n: int, grad: bool) -
     rows, cols, vals = [], [], []
     r = np.arange(ne * nq).reshape(ne, nq)
     for i, (phi,) in enumerate(basis.basis):
-        data = phi.grad[0] if grad else phi.value
+        data = np.asarray(phi.grad[0]) if grad else np.asarray(phi)
         rows.append(r.ravel())
         cols.append(np.repeat(glob[basis.element_dofs[i]], nq))
         vals.append(data.ravel())
@@ -231,7 +231,7 @@ def point_set(
     E = _eval_matrix(dbasis, layout.eps, n, False)
     Ed = _eval_matrix(dbasis, layout.eps_d, n, False) if len(layout.eps_d) else None
     w = cbasis.dx.ravel().copy()
-    y = cbasis.global_coordinates().value[0].ravel().copy()
+    y = np.asarray(cbasis.global_coordinates()[0]).ravel().copy()
     ne, nq = cbasis.dx.shape
     kw = {}
     if weighted:

@@ -47,6 +47,11 @@ def bandwidth(P: GapProblem) -> tuple[int, int]:
         lo = np.minimum(lo, idx)
         hi = np.maximum(hi, idx)
     width = int(np.max(hi - lo))
+    if "dissipated_strain_diffusion" in lay.acc:  # couples to the neighbours' strain
+        idx = lay.acc["dissipated_strain_diffusion"]
+        lo_n = np.minimum(lo, np.concatenate([lo[:1], lo[:-1]]))
+        hi_n = np.maximum(hi, np.concatenate([hi[1:], hi[-1:]]))
+        width = max(width, int(np.max(idx - lo_n)), int(np.max(hi_n - idx)))
     # wall rows: work/flux scalars couple to the first/last element's unknowns
     gl = lay.glob
     up = max(gl[k] for k in ("flux_upper", "work", "work_abs", "E0"))

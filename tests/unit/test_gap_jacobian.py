@@ -1,0 +1,101 @@
+"""The analytic banded Jacobian of the gap residual against central finite differences (issue 3)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tegap.config import case_from_dict
+from tegap.gap.initial import initial_state
+from tegap.gap.jacobian import banded, half_bandwidths, jacobian
+from tegap.gap.problem import build_problem
+from tegap.gap.residual import Residual
+from tegap.gap.stepper import bandwidth
+
+
+def _case(**over):
+    mat = {
+        "K": 1.3,
+        "eta": 0.05,
+        "rho": 0.7,
+        "corotational": True,
+        "relaxation": {"law": "hybrid", "lambda1": 4.0, "T0": 0.3},
+        "meso": {"r_m": 1.5, "D": 0.4, "wall_T_m": {"upper": 0.6}},
+    }
+    mat.update(over.pop("material", {}))
+    raw = {
+        "name": "jac",
+        "material": mat,
+        "gap": {"L": 2.0, "elements": 6, "order": over.pop("order", 1)},
+        "drive": over.pop("drive", {"control": "rate", "value": 0.8}),
+        "time": {"t_end": 1.0},
+    }
+    raw.update(over)
+    return case_from_dict(raw)
+
+
+def _random_state(P, rng):
+    y = initial_state(P)
+    lay = P.layout
+    y[lay.v] = rng.uniform(-0.5, 1.0, len(lay.v))
+    y[lay.theta] = rng.uniform(0.05, 0.6, len(lay.theta))
+    y[lay.eps] = rng.uniform(-0.2, 0.3, len(lay.eps))
+    if len(lay.eps_d):
+        y[lay.eps_d] = rng.uniform(-0.1, 0.2, len(lay.eps_d))
+    yp = rng.uniform(-1.0, 1.0, lay.n)
+    return y, yp
+
+
+def _fd(R, t, y, yp, cj, h=1e-7):
+    n = len(y)
+    J = np.zeros((n, n))
+    for j in range(n):
+        dy = np.zeros(n)
+        dy[j] = h * max(1.0, abs(y[j]))
+        a = R.evaluate(t, y + dy, yp)[0] - R.evaluate(t, y - dy, yp)[0]
+        b = R.evaluate(t, y, yp + dy)[0] - R.evaluate(t, y, yp - dy)[0]
+        J[:, j] = (a + cj * b) / (2 * dy[j])
+    return J
+
+
+CASES = {
+    "rate-P1-corot": {},
+    "rate-P2-corot": {"order": 2},
+    "stress-P2-mass": {"order": 2, "drive": {"control": "stress", "value": 0.4, "wall_mass": 0.3}},
+    "quartic-aging-T1-De": {
+        "material": {
+            "elasticity": {"law": "aging", "Delta": 0.5, "alpha": 2.0, "T1": 0.7},
+            "meso": {"r_m": 1.5, "D": 0.4, "T1": 0.5, "wall_T_m": {"lower": 0.2}},
+            "strain_diffusion": 0.1,
+        },
+        "order": 2,
+    },
+    "quartic-small-strain-rho0": {
+        "material": {
+            "rho": 0.0,
+            "corotational": False,
+            "elasticity": {"law": "quartic", "K2": 2.0},
+            "strain_diffusion": 0.2,
+        }
+    },
+}
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_analytic_jacobian_matches_finite_differences(name, rng):
+    P = build_problem(_case(**CASES[name]))
+    R = Residual(P)
+    y, yp = _random_state(P, rng)
+    cj = 13.0
+    t = 0.3
+    Ja = jacobian(R, t, y, yp, cj).toarray()
+    Jf = _fd(R, t, y, yp, cj)
+    scale = np.maximum(np.abs(Jf).max(axis=1, keepdims=True), 1.0)
+    err = np.abs(Ja - Jf) / scale
+    assert err.max() < 1e-6, np.unravel_index(err.argmax(), err.shape)
+    # banded: within the half-bandwidth IDA is given
+    lo, up = half_bandwidths(Ja)
+    band = bandwidth(P)
+    assert lo <= band[0] and up <= band[1]
+    ab = banded(jacobian(R, t, y, yp, cj), *band)
+    assert ab.shape == (band[0] + band[1] + 1, P.layout.n)

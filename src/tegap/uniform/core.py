@@ -88,7 +88,8 @@ def _reimpose_rate(system: UniformSystem, t: float, y: np.ndarray) -> np.ndarray
         return y
     y = np.array(y, dtype=float)
     s = system.decode(t, y)
-    y[system.lay.gd] = (float(system.drive.value(t)) - system.sigma_e(s)[0]) / system.eta
+    gd = (float(system.drive.value(t)) - system.sigma_e(s)[0]) / system.eta
+    y[system.lay.gd] = gd / math.sqrt(s.theta)  # the unknown is q = γ̇/T_m
     return y
 
 

@@ -11,11 +11,12 @@ Unknowns (indices in `Layout`):
   small strain (Eq. (3a)): ε' = γ̇ − gε.
 * ``th`` — θ = T_m² (rate control, Eq. (8)/(41), linear in θ) or u = ln θ (stress control: T_m → 0 as the
   material comes to rest, u' = θ'/θ = −r_m h (1 − f²γ̇²/θ) stays O(1) while γ̇/T_m stays finite).
-* ``gd`` (stress control only) — γ̇ itself, from d/dt of σ = σ^e + ηγ̇ = Σ(t):
-      γ̇' = (Σ'(t) − ∂σ^e/∂ε ε' − ∂σ^e/∂ε_d ε_d' − ∂σ^e/∂θ θ')/η.
-  Carrying γ̇ (instead of evaluating (Σ − σ^e)/η) keeps its relative accuracy when σ^e → Σ (the
-  bifurcation's rest branch, where (Σ − Kε) cancels); the algebraic relation is an invariant, re-imposed at
-  every leg start; its drift is reported.
+* ``gd`` (stress control only) — q = γ̇/T_m, from d/dt of σ = σ^e + ηγ̇ = Σ(t):
+      γ̇' = (Σ'(t) − ∂σ^e/∂ε ε' − ∂σ^e/∂ε_d ε_d' − ∂σ^e/∂θ θ')/η,   q' = γ̇'/T_m − ½ q u'.
+  Carrying γ̇ (instead of evaluating (Σ − σ^e)/η) keeps its accuracy when σ^e → Σ (the bifurcation's
+  rest branch, where Σ − Kε cancels); carrying it as q = γ̇/T_m keeps the ratio γ̇²/θ of the u equation
+  accurate when both γ̇ and T_m vanish (MODEL.md §6: "ln θ and γ̇/T_m stay well behaved"). The algebraic
+  relation σ^e + ηγ̇ = Σ is an invariant, re-imposed at every leg start; its drift is reported.
 * quadratures (no feedback into the state), per unit volume and divided by `E_scale`: work in ∫2σγ̇,
   ∫|2σγ̇|, the dissipations ∫D_el, ∫D_m, ∫D_h and the aging source ∫S_K (MODEL.md §2.7,
   `MaterialModel.dissipation`, `MaterialModel.aging_source`), and the total strain γ = ∫γ̇ dt.
@@ -46,6 +47,7 @@ QUAD = (
     "gamma",
 )
 U_MIN = -740.0  # exp(U_MIN) ≈ 4e-322: the floor of θ = exp(u) in stress control
+U_MAX = 700.0  # a trial Newton iterate beyond exp(700) is cut (the step then fails and shrinks)
 
 
 @dataclass(frozen=True)
@@ -118,7 +120,12 @@ class UniformSystem:
     # ------------------------------------------------------------------ decode
     def theta_of(self, y: np.ndarray) -> float:
         v = float(y[self.lay.th])
-        return math.exp(max(v, U_MIN)) if self.lay.stress else v
+        return math.exp(min(max(v, U_MIN), U_MAX)) if self.lay.stress else v
+
+    def sqrt_theta_of(self, y: np.ndarray) -> float:
+        """T_m = exp(u/2) in stress control."""
+        v = float(y[self.lay.th])
+        return math.exp(0.5 * min(max(v, U_MIN), U_MAX))
 
     def decode(self, t: float, y: np.ndarray) -> State:
         lay = self.lay
@@ -130,7 +137,7 @@ class UniformSystem:
             ed, c, ed_best = 0.0, 0.5, 0.0
         theta = self.theta_of(y)
         if lay.stress:
-            gd = float(y[lay.gd])
+            gd = float(y[lay.gd]) * self.sqrt_theta_of(y)
             sig = float(self.drive.value(t))
         else:
             gd = float(self.drive.value(t))
@@ -161,7 +168,10 @@ class UniformSystem:
                 + float(st["s_d"]) * ed_rate
                 + float(st["s_th"]) * theta_rate
             )
-            out[lay.gd] = (self.drive.rate(s.t) - sig_rate) / self.eta
+            gdd = (self.drive.rate(s.t) - sig_rate) / self.eta
+            tm = math.sqrt(s.theta)
+            out[lay.gd] = gdd / tm - 0.5 * (s.gamma_dot / tm) * out[lay.th]
+            inter["gdd"] = gdd
             inter["st"] = st
             inter["ed_rate"] = ed_rate
         return out, inter
@@ -241,6 +251,7 @@ class UniformSystem:
             for r, v in rows_gd.items():
                 J[r, lay.gd] = v
             self._gd_row(J, s, state, inter, dth)
+            self._to_ratio(J, s, state, inter)
         else:
             J[th, th] = v_th
         self._quad_rows(J, t, y)
@@ -280,6 +291,28 @@ class UniformSystem:
             row[col] -= curv * chain
         J[lay.gd, : lay.n_state] = row[: lay.n_state] / self.eta
 
+    def _to_ratio(self, J: np.ndarray, s: State, state: np.ndarray, inter: dict) -> None:
+        """Change the last stress-control unknown from γ̇ to q = γ̇/T_m (T_m = e^{u/2}).
+
+        On entry the gd column holds ∂F/∂γ̇ and the gd row ∂γ̇'/∂(·); on exit J is ∂F/∂(…, u, q) with
+        q' = γ̇'/T_m − ½ q u'. (q keeps its accuracy relative to T_m as both vanish on the rest branch.)
+        """
+        lay = self.lay
+        ns, th, gd = lay.n_state, lay.th, lay.gd
+        tm = math.sqrt(s.theta)
+        q = s.gamma_dot / tm
+        J0 = J[:ns, :ns].copy()
+        # columns: ∂γ̇/∂u = ½γ̇ (q fixed), ∂γ̇/∂q = T_m
+        Jc = J0.copy()
+        Jc[:, th] = J0[:, th] + 0.5 * s.gamma_dot * J0[:, gd]
+        Jc[:, gd] = tm * J0[:, gd]
+        # row: q' = γ̇'/T_m − ½ q u'
+        row = Jc[gd, :] / tm - 0.5 * q * Jc[th, :]
+        row[th] += -0.5 * inter["gdd"] / tm
+        row[gd] += -0.5 * state[th]
+        Jc[gd, :] = row
+        J[:ns, :ns] = Jc
+
     def _quad_rows(self, J: np.ndarray, t: float, y: np.ndarray) -> None:
         lay = self.lay
         base = self.rhs_quad(t, y)
@@ -313,7 +346,7 @@ class UniformSystem:
             y[lay.c] = 0.5 - eps_d if comp is None else comp
         y[lay.th] = math.log(theta) if lay.stress else theta
         if lay.stress:
-            y[lay.gd] = gamma_dot
+            y[lay.gd] = gamma_dot / math.sqrt(theta)
         return y
 
     def energy(self, s: State) -> float:

@@ -1,7 +1,8 @@
 """Results as immutable values, passed from solvers to observers (writers, plots, analysis).
 
-A solver calls `observer.start(meta)`, then `observer.frame(f)` at every output time, then
-`observer.finish(final)`; a failing run calls `observer.fail(failure)` after the frames it got through.
+A solver calls `observer.start(meta)`, then `observer.frame(f)` at every output time, and returns a
+`Final`; the driver (`tegap.run`) adds the analyses and calls `observer.finish(final)`, or
+`observer.fail(failure)` when the solver raised after the frames it got through.
 Nothing here imports a solver, meshio or matplotlib.
 """
 
@@ -14,7 +15,7 @@ import numpy as np
 
 # Uniform runs: one row per output time (INTERFACE.md history.csv columns first, then extras).
 UNIFORM_COLUMNS = ("t", "gamma_dot", "sigma", "eps_e", "eps_d", "T_m")
-UNIFORM_EXTRA = ("theta", "sigma_e", "N1", "energy_residual")
+UNIFORM_EXTRA = ("theta", "sigma_e", "N1", "gamma", "energy_residual")
 # Gap runs.
 GAP_COLUMNS = (
     "t",

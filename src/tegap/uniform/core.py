@@ -182,7 +182,7 @@ def _finish(system, budget, y, t_last, stats, wall0, drift, extra, observer) -> 
     st = stats.as_dict()
     st["wall_time_s"] = _time.perf_counter() - wall0
     out = Final(final=final, energy=energy, stats=st, extra=extra)
-    observer.finish(out)
+
     return out
 
 

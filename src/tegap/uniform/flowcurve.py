@@ -117,5 +117,5 @@ def flow_curve(case, observer) -> Final:
         stats=st,
         extra={"method": fc.method, "newton_residual_max": worst_res, "rates": len(rates)},
     )
-    observer.finish(out)
+
     return out

@@ -26,7 +26,7 @@ from tegap.uniform.system import UniformSystem
 
 log = logging.getLogger(__name__)
 
-COLUMNS = (*UNIFORM_COLUMNS, *UNIFORM_EXTRA, "gamma")
+COLUMNS = (*UNIFORM_COLUMNS, *UNIFORM_EXTRA)
 
 
 class Budget:

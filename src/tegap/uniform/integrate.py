@@ -131,6 +131,7 @@ def integrate_leg(
     k = 0
     res = None
     t_prev = t0
+    since_output = 0
     while True:
         res = solver.step(t1, method="onestep", tstop=t1)
         if not res.success:
@@ -140,6 +141,14 @@ def integrate_leg(
             continue
         t_prev = t_now
         stats.steps += 1
+        since_output += 1
+        if since_output > max_steps:
+            raise RunFailure(
+                f"more than time.max_steps = {max_steps} steps before the next output time "
+                "(a stalling or too stiff run; raise time.max_steps or loosen rtol)",
+                t=t_now,
+                kind="too_many_steps",
+            )
         check_state(system, t_now, res.y, atol)
         while k < len(pending) and pending[k] <= t_now * (1 + 1e-15) + 1e-300:
             tk = pending[k]
@@ -149,6 +158,7 @@ def integrate_leg(
                 yk = np.array(solver.step(tk).y, dtype=float)
             on_output(tk, yk)
             k += 1
+            since_output = 0
         if res.status == 2:  # event
             stats.rhs_evals += int(res.nfev)
             stats.jac_evals += int(res.njev)

@@ -82,7 +82,7 @@ def sipg(dbasis: skfem.CellBasis, dend: skfem.CellBasis, h: np.ndarray) -> sp.cs
 class Operators:
     """Constant global matrices (N × N, interleaved numbering).
 
-    `M`: mass of every equation (ρ M_v on v rows, M_θ, M_ε, identity on accumulators);
+    `M`: mass of every equation (ρ M_v on v rows, lumped M_θ, M_ε, identity on accumulators);
     `K`: linear stiffness ((η/2) S_v on v rows, D S_θ on θ rows, D_e a_DG on ε rows);
     `Mv`: unit-density v mass (kinetic energy); `Adg`: a_DG on ε rows only (strain-diffusion power);
     `C`: ∫ψ ∂_yφ (v rows × ε columns), the linear-elastic stress operator, kept for checks.
@@ -99,6 +99,7 @@ def assemble(
     cbasis: skfem.CellBasis,
     dbasis: skfem.CellBasis,
     dend: skfem.CellBasis,
+    cnodal: skfem.CellBasis,
     layout: Layout,
     h: np.ndarray,
     *,
@@ -110,6 +111,7 @@ def assemble(
     """Assemble the constant operators once."""
     n = layout.n
     Mc = skfem.asm(mass, cbasis)
+    Mn = skfem.asm(mass, cnodal)  # lumped θ mass (Gauss–Lobatto), see tegap.gap.spaces.lobatto
     Sc = skfem.asm(stiffness, cbasis)
     Md = skfem.asm(mass, dbasis)
     Adg_loc = sipg(dbasis, dend, h) if D_e > 0 else sp.csr_matrix((dbasis.N, dbasis.N))
@@ -117,7 +119,7 @@ def assemble(
 
     v, th, e, ed = layout.v, layout.theta, layout.eps, layout.eps_d
     Mv = embed(Mc, v, v, n)
-    M = rho * Mv + embed(Mc, th, th, n) + embed(Md, e, e, n)
+    M = rho * Mv + embed(Mn, th, th, n) + embed(Md, e, e, n)
     K = 0.5 * eta * embed(Sc, v, v, n) + D * embed(Sc, th, th, n)
     Adg = embed(Adg_loc, e, e, n)
     if len(ed):

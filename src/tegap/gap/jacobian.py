@@ -31,7 +31,10 @@ def jacobian(R: Residual, t: float, y: np.ndarray, yp: np.ndarray, cj: float) ->
     Ed = q.Ed if q.Ed is not None else sp.csr_matrix((len(gd), n))
     hdV = 0.5 * q.dV
     sj = strain.jacobian(e, ed, gd, g, R.corot)
-    _, dre_th, dre_gd = m.theta_local(th, gd)
+    qn = P.nodal
+    gdn, thn = 0.5 * (qn.dV @ y), qn.T @ y
+    hdVn = 0.5 * qn.dV
+    _, dre_th, dre_gd = m.theta_local(thn, gdn)
 
     # columns of ẏ that the residual overrides (Dirichlet rows take their rate from the drive)
     fixed = [R.v0] + ([R.vL] if P.control == "rate" else []) + [i for i, _, _ in R.theta_dir]
@@ -51,7 +54,7 @@ def jacobian(R: Residual, t: float, y: np.ndarray, yp: np.ndarray, cj: float) ->
             + _d(sj["d_gd"]) @ hdV
             + _d(sj["d_g"] * dg) @ q.T
         )
-    J0 = (J0 - q.T_T @ (_d(dre_th) @ q.T + _d(dre_gd) @ hdV)).tocsr()
+    J0 = (J0 - qn.T_T @ (_d(dre_th) @ qn.T + _d(dre_gd) @ hdVn)).tocsr()
 
     rows: dict[int, sp.csr_matrix] = {}
 
@@ -79,6 +82,10 @@ def jacobian(R: Residual, t: float, y: np.ndarray, yp: np.ndarray, cj: float) ->
     S = sp.csr_matrix(
         (q.w, (np.repeat(np.arange(ne), nq), np.arange(ne * nq))), shape=(ne, ne * nq)
     )
+    nqn = qn.nq
+    Sn = sp.csr_matrix(
+        (qn.w, (np.repeat(np.arange(ne), nqn), np.arange(ne * nqn))), shape=(ne, ne * nqn)
+    )
     sig, sig_d = st["sig"], st["sig_d"]
     s_e, s_d, sd_d, s_th, sd_th = st["s_e"], st["s_d"], st["sd_d"], st["s_th"], st["sd_th"]
     acc_blocks: dict[str, sp.csr_matrix] = {}
@@ -89,15 +96,15 @@ def jacobian(R: Residual, t: float, y: np.ndarray, yp: np.ndarray, cj: float) ->
     )
     T1 = m.material.meso.T1
     if T1 is None:
-        dhth = np.ones_like(th)
+        dhth = np.ones_like(thn)
     else:
-        dhth = (th * th + 2 * th * T1 * T1) / (th + T1 * T1) ** 2
-    acc_blocks["dissipated_meso"] = S @ (_d(m.beta * dhth) @ q.T)
+        dhth = (thn * thn + 2 * thn * T1 * T1) / (thn + T1 * T1) ** 2
+    acc_blocks["dissipated_meso"] = Sn @ (_d(m.beta * dhth) @ qn.T)
     if "heating_lost" in lay.acc:
-        h = th / (th + T1 * T1)
-        dh = T1 * T1 / (th + T1 * T1) ** 2
-        acc_blocks["heating_lost"] = S @ (
-            _d(-2 * m.eta * dh * gd * gd) @ q.T + _d(4 * m.eta * (1 - h) * gd) @ hdV
+        h = thn / (thn + T1 * T1)
+        dh = T1 * T1 / (thn + T1 * T1) ** 2
+        acc_blocks["heating_lost"] = Sn @ (
+            _d(-2 * m.eta * dh * gdn * gdn) @ qn.T + _d(4 * m.eta * (1 - h) * gdn) @ hdVn
         )
     if "aging_source" in lay.acc:
         _, dK = m.modulus(th, P.sq.K)

@@ -25,6 +25,7 @@ from tegap.gap.spaces import (
     build_layout,
     elements_for,
     intorder_for,
+    lobatto,
     point_set,
 )
 from tegap.model import relaxation
@@ -59,6 +60,7 @@ class GapProblem:
     ops: Operators
     quad: PointSet  # main quadrature
     ends: PointSet  # element end points (frames, events)
+    nodal: PointSet  # θ mass/reaction points: Gauss (P1) or Gauss–Lobatto, lumped (P2)
     sq: Scales  # scales at quad points
     se: Scales  # scales at end points
     drive: DriveSignal
@@ -157,11 +159,16 @@ def build_problem(case, *, sources: Sources | None = None, order: int | None = N
     db = skfem.Basis(gmesh.mesh, ed, intorder=io)
     endq = (np.array([[0.0, 1.0]]), np.array([0.5, 0.5]))
     cbe = skfem.CellBasis(gmesh.mesh, ec, quadrature=endq)
+    if k == 1:  # consistent θ mass: measured 4x fewer Jacobians on the S1 band than lumped
+        cbn, dbn = cb, db
+    else:  # lumped (Gauss–Lobatto) θ mass: a consistent P2 mass let θ dip below 0 at wave fronts
+        cbn = skfem.CellBasis(gmesh.mesh, ec, quadrature=lobatto(k))
+        dbn = skfem.CellBasis(gmesh.mesh, ed, quadrature=lobatto(k))
     dbe = skfem.CellBasis(gmesh.mesh, ed, quadrature=endq)
     acc = accumulator_names(m)
     lay = build_layout(gmesh, cb, db, m.corotational, acc)
     ops = assemble(
-        cb, db, dbe, lay, gmesh.h, rho=m.rho, eta=m.eta, D=m.meso.D, D_e=m.strain_diffusion
+        cb, db, dbe, cbn, lay, gmesh.h, rho=m.rho, eta=m.eta, D=m.meso.D, D_e=m.strain_diffusion
     )
     quad = point_set(cb, db, lay)
     ends = point_set(cbe, dbe, lay, weighted=False)
@@ -174,6 +181,7 @@ def build_problem(case, *, sources: Sources | None = None, order: int | None = N
         ops=ops,
         quad=quad,
         ends=ends,
+        nodal=quad if k == 1 else point_set(cbn, dbn, lay),
         sq=_scales(m, quad.y),
         se=_scales(m, _inward(ends)),
         drive=DriveSignal.from_config(case.drive, scale),

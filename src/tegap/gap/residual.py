@@ -9,6 +9,8 @@ Walls: v(0) = 0; rate control v(L) = V(t) (algebraic rows, ∂_t v there taken f
 stress control σ(L) = Σ(t) natural, with wall mass m_w ∂_tV = Σ − σ(L); prescribed T_m: θ = T_m² rows.
 The wall stress σ(L) is the consistent reaction (the v(L) row before it is replaced), so the discrete
 power balance holds to round-off. Energy accumulators (MODEL.md §2.7, docs/ARCHITECTURE.md):
+The θ mass and reaction use the point set `P.nodal` (P1: the Gauss quadrature, consistent mass; P2: the
+Gauss–Lobatto points, lumped mass, see `tegap.gap.spaces.lobatto`), and so do E_m and the meso terms. Accumulators:
     ∂_t q_e = ∫_e D (per element and term),  ∂_t W = V σ(L),  ∂_t Q_wall = ½A · (θ-row reaction).
 All pointwise physics comes from `MaterialModel` at the quadrature points.
 """
@@ -88,19 +90,23 @@ class Residual:
         f = point_fields(P, q, P.sq, y)
         gd, th, e, ed, st, g = f["gd"], f["th"], f["e"], f["ed"], f["st"], f["g"]
         re, rd = strain.rates(e, ed, gd, g, self.corot)
-        reac, _, _ = m.theta_local(th, gd)
+        qn = P.nodal  # θ mass/reaction quadrature (Gauss for P1, lumped Gauss–Lobatto for P2)
+        gdn = 0.5 * (qn.dV @ y)
+        thn = qn.T @ y
+        reac, _, _ = m.theta_local(thn, gdn)
         r = P.ops.M @ ypm + P.ops.K @ y + q.dV_T @ st["sig"]
         if P.sources is not None:
             s = P.sources(t, q.y)
             re = re + s.get("eps", 0.0)
             rd = rd + s.get("eps_d", 0.0)
-            reac = reac + s.get("theta", 0.0)
+            if "theta" in s:
+                reac = reac + P.sources(t, qn.y)["theta"]
             if "v" in s:
                 r -= q.V_T @ s["v"]
         r -= q.E_T @ re
         if self.corot:
             r -= q.Ed_T @ rd
-        r -= q.T_T @ reac
+        r -= qn.T_T @ reac
 
         # walls
         sigma_L = float(r[self.vL])
@@ -123,9 +129,10 @@ class Residual:
         r[acc["dissipated_elastic"]] = yp[acc["dissipated_elastic"]] - q.per_element(
             diss["elastic"]
         )
-        r[acc["dissipated_meso"]] = yp[acc["dissipated_meso"]] - q.per_element(diss["meso"])
+        dn = m.dissipation(qn.E @ y, qn.Ed @ y if qn.Ed is not None else 0.0, thn, gdn)
+        r[acc["dissipated_meso"]] = yp[acc["dissipated_meso"]] - qn.per_element(dn["meso"])
         if "heating_lost" in acc:
-            r[acc["heating_lost"]] = yp[acc["heating_lost"]] - q.per_element(diss["heating_lost"])
+            r[acc["heating_lost"]] = yp[acc["heating_lost"]] - qn.per_element(dn["heating_lost"])
         if "aging_source" in acc:
             src = m.aging_source(e, ed, th, q.T @ ypm, P.sq.K)
             r[acc["aging_source"]] = yp[acc["aging_source"]] - q.per_element(src)
@@ -161,7 +168,7 @@ class Residual:
         v = y
         e_kin = 0.5 * P.rho * float(v @ (P.ops.Mv @ v)) + 0.5 * P.wall_mass * float(y[self.vL]) ** 2
         e_el = float(np.sum(q.w * P.model.elastic_energy(f["e"], f["ed"], f["th"], P.sq.K)))
-        e_m = float(np.sum(q.w * P.model.meso_energy(f["th"])))
+        e_m = float(np.sum(P.nodal.w * P.model.meso_energy(P.nodal.T @ y)))
         return {"E_kin": e_kin, "E_el": e_el, "E_m": e_m, "E": e_kin + e_el + e_m}
 
     def budget(self, y: np.ndarray) -> dict:

@@ -40,6 +40,19 @@ def elements_for(order: int) -> tuple[skfem.Element, skfem.Element]:
     raise ValueError(f"order must be 1 or 2, got {order}")
 
 
+def lobatto(order: int) -> tuple[np.ndarray, np.ndarray]:
+    """Nodal (Gauss–Lobatto) quadrature on the reference element [0, 1]: trapezoid (P1), Simpson (P2).
+
+    The P2 θ equation uses it for its mass and reaction terms: the mass is then diagonal (lumped) and
+    the reaction −r_m h(θ)(θ − f²γ̇²) acts at the θ dofs, which keeps θ ≥ 0 where a consistent P2 mass
+    let θ dip below zero (−5e-8 near a shear-wave front). P1 keeps the consistent mass and Gauss points:
+    lumping it cost 4–5x more Jacobian evaluations on the S1 band (front propagation).
+    """
+    if order == 1:
+        return np.array([[0.0, 1.0]]), np.array([0.5, 0.5])
+    return np.array([[0.0, 0.5, 1.0]]), np.array([1.0, 4.0, 1.0]) / 6.0
+
+
 def intorder_for(order: int) -> int:
     """Gauss order of the main quadrature: 2 points for P1, 3 for P2 (exact for the mass matrices)."""
     return 2 * order + 1

@@ -1,0 +1,126 @@
+"""S7 (MODEL.md §4): a uniform case run with `solver: gap` equals the uniform ODEs to the time tolerance.
+
+Reference: an independent `solve_ivp(method='Radau')` integration of the uniform equations written
+here (Eq. (12)/(3a) for the strain, Eq. (8) for θ = T_m², hybrid 1/τ = λ₁T_m²/(T₀+T_m) of Eq. (11)),
+under rate control (γ̇(t) given, with a rate jump) and stress control (γ̇ = (Σ − Kε)/η), co-rotational
+and small strain; and `tegap.uniform.solve` where it is available.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from tegap import gap
+from tegap.config import case_from_dict
+from tegap.results import Recorder
+
+K, ETA, LAM1, T0, RM, F = 1.0, 0.1, 3.0, 0.2, 2.0, 1.0
+
+
+def _raw(control: str, corot: bool) -> dict:
+    drive = (
+        {
+            "control": "rate",
+            "protocol": [{"until": 1.5, "value": 1.0}, {"until": 3.0, "value": -0.4}],
+        }
+        if control == "rate"
+        else {
+            "control": "stress",
+            "protocol": [{"until": 1.5, "value": 0.5}, {"until": 3.0, "value": 0.2}],
+        }
+    )
+    return {
+        "name": "s7",
+        "solver": "gap",
+        "material": {
+            "K": K,
+            "eta": ETA,
+            "corotational": corot,
+            "relaxation": {"law": "hybrid", "lambda1": LAM1, "T0": T0},
+            "meso": {"r_m": RM, "f": F},
+        },
+        "drive": drive,
+        "initial": {"eps_e": 0.05, "T_m": 0.4},
+        "time": {"t_end": 3.0, "rtol": 1e-9, "atol": 1e-12},
+        "output": {"times": {"every": 0.25}},
+    }
+
+
+def _reference(control: str, corot: bool, times: np.ndarray) -> dict:
+    """Uniform ODEs, leg by leg over the protocol, Radau."""
+    values = [1.0, -0.4] if control == "rate" else [0.5, 0.2]
+    edges = [0.0, 1.5, 3.0]
+
+    def rhs(t, u, val):
+        e, ed, th = u
+        tm = math.sqrt(max(th, 0.0))
+        g = LAM1 * th / (T0 + tm)
+        gd = val if control == "rate" else (val - K * e) / ETA
+        if corot:
+            de, ded = gd * (1 - 2 * ed) - g * e, 2 * gd * e - g * ed
+        else:
+            de, ded = gd - g * e, 0.0
+        return [de, ded, -RM * (th - F * F * gd * gd)]
+
+    u = np.array([0.05, 0.0, 0.16])
+    out = {"sigma": [], "eps": [], "T_m": []}
+    for k, val in enumerate(values):
+        ts = times[(times >= edges[k]) & (times <= edges[k + 1])]
+        if k < len(values) - 1:
+            ts = ts[ts < edges[k + 1]]  # the frame at a jump carries the state after it
+        with np.errstate(under="ignore"):
+            sol = solve_ivp(
+                rhs,
+                (edges[k], edges[k + 1]),
+                u,
+                method="Radau",
+                dense_output=True,
+                args=(val,),
+                rtol=1e-11,
+                atol=1e-13,
+            )
+        e, ed, th = sol.sol(ts)
+        gd = val if control == "rate" else (val - K * e) / ETA
+        out["sigma"].extend(K * e + ETA * gd)
+        out["eps"].extend(e)
+        out["T_m"].extend(np.sqrt(th))
+        u = sol.y[:, -1]
+    return {k: np.array(v) for k, v in out.items()}
+
+
+@pytest.mark.parametrize("control", ["rate", "stress"])
+@pytest.mark.parametrize("corot", [True, False])
+def test_gap_equals_uniform_odes(control, corot):
+    case = case_from_dict(_raw(control, corot))
+    rec = Recorder()
+    final = gap.solve(case, rec)
+    t = rec.column("t")
+    ref = _reference(control, corot, t)
+    assert len(t) == len(ref["sigma"]) == 13
+    # at the jump t = 1.5 the frame carries the state after the jump, as the reference does
+    np.testing.assert_allclose(rec.column("wall_stress"), ref["sigma"], rtol=2e-6, atol=1e-8)
+    np.testing.assert_allclose(rec.column("eps_e_mean"), ref["eps"], rtol=2e-6, atol=1e-8)
+    np.testing.assert_allclose(rec.column("T_m_mean"), ref["T_m"], rtol=2e-6, atol=1e-8)
+    # homogeneous: apparent rate = 2γ̇ (V = 2γ̇L, L = 1)
+    assert final.extra["mesh"]["elements"] == 16
+    assert abs(final.energy["residual"]) < 1e-6
+
+
+def test_gap_equals_uniform_core_when_available():
+    uniform = pytest.importorskip("tegap.uniform")
+    case = case_from_dict(_raw("rate", True))
+    rg, ru = Recorder(), Recorder()
+    gap.solve(case, rg)
+    try:
+        uniform.solve(case, ru)
+    except Exception as exc:  # the colleague's core may still be in flux
+        pytest.skip(f"tegap.uniform.solve not usable yet: {exc}")
+    tu = ru.column("t")
+    tg = rg.column("t")
+    assert np.allclose(tu, tg)
+    np.testing.assert_allclose(rg.column("wall_stress"), ru.column("sigma"), rtol=1e-5, atol=1e-8)
+    np.testing.assert_allclose(rg.column("T_m_mean"), ru.column("T_m"), rtol=1e-5, atol=1e-8)

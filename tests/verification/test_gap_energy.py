@@ -1,0 +1,82 @@
+"""Energy budget of the gap solver (MODEL.md §2.7): a verification invariant.
+
+E_kin + E_el + E_m − E(0) = ∫Vσ(L)dt + wall heat − ∫∫[(2/τ)(σ^eε + σ^e_11ε_d) + βhθ] (+ aging source
+− lost heating), integrated by element-local accumulators. A banding transient (hybrid τ, ρ > 0, seeded
+T_m at the moving wall) must close it to < 1e-4 relative at rtol 1e-7, and the residual must fall
+with rtol; the aging / Eq. (41) variant reports its non-compliant terms apart and still closes.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from tegap import gap
+from tegap.config import case_from_dict
+from tegap.results import Recorder
+
+
+def _band_case(rtol: float, **material):
+    mat = {
+        "K": 1.0,
+        "eta": 0.02,
+        "rho": 0.05,
+        "relaxation": {"law": "hybrid", "lambda1": 10.0, "T0": 0.05},
+        "meso": {"r_m": 1.0, "D": 1.0},
+    }
+    mat.update(material)
+    return case_from_dict(
+        {
+            "name": "energy",
+            "material": mat,
+            "gap": {"L": 20.0, "elements": 100, "order": 1},
+            "drive": {"control": "rate", "value": 8.0},
+            "initial": {
+                "T_m": {"type": "tanh", "y0": 18.0, "left": 0.0, "right": 1.0, "width": 1.0}
+            },
+            "time": {"t_end": 30.0, "rtol": rtol, "atol": rtol * 1e-3},
+            "output": {"times": {"every": 10.0}},
+        }
+    )
+
+
+def test_energy_budget_banding_transient():
+    res = {}
+    for rtol in (1e-3, 1e-7):
+        rec = Recorder()
+        final = gap.solve(_band_case(rtol), rec)
+        res[rtol] = abs(final.energy["residual"])
+        assert final.energy["dissipated_elastic"] > 0 and final.energy["dissipated_meso"] > 0
+        assert final.energy["work_in"] > 0
+    # it is a band: the high-rate region covers part of the gap only
+    assert 0.1 * 20 < rec.frames[-1].scalars["band_width"] < 0.9 * 20
+    assert res[1e-7] < 1e-4
+    # measured: 2.6e-6 at rtol 1e-3, 4e-8 at 1e-4, ~1e-9 at 1e-5…1e-7 (round-off level), 4e-11 at 1e-8
+    assert res[1e-7] < 0.01 * res[1e-3]
+
+
+def test_energy_budget_wall_heat_and_noncompliant_terms():
+    case = case_from_dict(
+        {
+            "name": "energy-aging",
+            "material": {
+                "K": 1.0,
+                "eta": 0.1,
+                "rho": 0.2,
+                "corotational": True,
+                "elasticity": {"law": "aging", "Delta": 0.5, "alpha": 1.0, "T1": 0.5},
+                "relaxation": {"law": "hybrid", "lambda1": 3.0, "T0": 0.2},
+                "meso": {"r_m": 1.0, "D": 0.5, "T1": 0.3, "wall_T_m": {"lower": 0.3}},
+            },
+            "gap": {"L": 2.0, "elements": 16, "order": 2},
+            "drive": {"control": "stress", "value": 0.3, "wall_mass": 0.1},
+            "initial": {"T_m": 0.5},
+            "time": {"t_end": 5.0, "rtol": 1e-8, "atol": 1e-11},
+            "output": {"times": {"every": 1.0}},
+        }
+    )
+    final = gap.solve(case, Recorder())
+    e = final.energy
+    assert abs(e["residual"]) < 1e-5
+    assert e["aging_source"] != 0.0 and e["heating_lost"] > 0.0 and e["wall_heat_in"] != 0.0
+    assert abs(e["work_in"]) > 0
+    assert np.isfinite(list(e.values())).all()

@@ -10,7 +10,9 @@ import pytest
 
 matplotlib.use("Agg")
 os.environ.setdefault("MPLBACKEND", "Agg")
-np.seterr(all="raise")
+# Overflow, invalid operations and division by zero raise; gradual underflow to 0 is legitimate here
+# (θ decays to 1e-160 on the rest branch of a bifurcation, strains of 1e-152 square to 0).
+np.seterr(all="raise", under="ignore")
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 

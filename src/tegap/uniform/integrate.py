@@ -133,7 +133,12 @@ def integrate_leg(
     t_prev = t0
     since_output = 0
     while True:
-        res = solver.step(t1, method="onestep", tstop=t1)
+        try:
+            res = solver.step(t1, method="onestep", tstop=t1)
+        except (FloatingPointError, OverflowError, ZeroDivisionError) as exc:
+            raise RunFailure(
+                f"floating-point failure in the equations ({exc})", t=t_prev, kind="diverged"
+            ) from None
         if not res.success:
             raise RunFailure(f"CVODE: {res.message}", t=float(res.t), field=None, kind="diverged")
         t_now = float(res.t)

@@ -118,5 +118,11 @@ def initial_state(case, system) -> np.ndarray:
     if not mm.corotational:
         ed = 0.0
     if system.lay.stress:
-        th = max(th, THETA_FLOOR)
+        # ln θ and q = γ̇/T_m need θ > 0: a start from T_m = 0 under a stress Σ begins at the meso-
+        # temperature a 1e-8 fraction of the initial rate (Σ − σ^e)/η would heat (T_m = 1e-8 f|γ̇₀|),
+        # so q starts at 1e8 rather than 1e15 (which overflowed CVODE's trial steps).
+        f = mm.material.meso.f
+        sig_e = float(mm.stress(e, ed, th)["sig"])
+        gd0 = (float(system.drive.value(0.0)) - sig_e) / mm.eta if mm.eta > 0 else 0.0
+        th = max(th, THETA_FLOOR, (1e-8 * f * gd0) ** 2)
     return system.pack(e, ed, th, gd, comp)

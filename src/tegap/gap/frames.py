@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from tegap.gap import density
 from tegap.gap.problem import GapProblem
 from tegap.gap.residual import Residual, point_fields
 from tegap.results import GAP_COLUMNS, Frame
@@ -24,6 +25,12 @@ EXTRA_COLUMNS = (
     "work_in",
 )
 COLUMNS = GAP_COLUMNS + EXTRA_COLUMNS
+DENSITY_COLUMNS = ("mass_rho2", "E_rho")
+
+
+def columns_for(P: GapProblem) -> tuple[str, ...]:
+    """History columns of a problem: a mobile ρ₂ adds its mass ∫ρ₂dy and energy E_ρ."""
+    return COLUMNS + DENSITY_COLUMNS if P.mobile else COLUMNS
 
 
 def _pointwise(P: GapProblem, ps, sc, y: np.ndarray) -> dict:
@@ -57,21 +64,28 @@ def make_frame(P: GapProblem, R: Residual, t: float, y: np.ndarray, yp: np.ndarr
     """The frame at time t from the IDA state (y, ẏ)."""
     lay = P.layout
     _, wall = R.evaluate(t, y, yp)
-    ends = _pointwise(P, P.ends, P.se, y)
-    quad = _pointwise(P, P.quad, P.sq, y)
+    ends = _pointwise(P, P.ends, P.scales(P.ends, y), y)
+    quad = _pointwise(P, P.quad, P.scales(P.quad, y), y)
+    if P.mobile:
+        fq = point_fields(P, P.quad, P.scales(P.quad, y), y)
+        ends["mu2"] = density.mu_at_ends(P, y, fq)
+        quad["mu2"] = P.dens.Eq @ density.chemical_potential(P, y, fq)[0]
     ne = P.mesh.n_elements
     h = P.mesh.h
     L = P.L
 
+    names = ("gamma_dot", "eps_e", "eps_d", "sigma", "sigma_e", "rho2", "dissipation")
+    if P.mobile:
+        names = names + ("mu2",)
     cell = {}
-    for name in ("gamma_dot", "eps_e", "eps_d", "sigma", "sigma_e", "rho2", "dissipation"):
+    for name in names:
         cell[name] = P.quad.per_element(quad[name]) / h
     nv = ne + 1
     count = np.zeros(nv)
     count[:-1] += 1
     count[1:] += 1
     point = {}
-    for name in ("gamma_dot", "eps_e", "eps_d", "sigma", "sigma_e", "rho2", "dissipation"):
+    for name in names:
         val = np.asarray(ends[name]).reshape(ne, 2)
         acc = np.zeros(nv)
         acc[:-1] += val[:, 0]
@@ -103,6 +117,9 @@ def make_frame(P: GapProblem, R: Residual, t: float, y: np.ndarray, yp: np.ndarr
         "E_m": bud["E_m"],
         "work_in": bud["work_in"],
     }
+    if P.mobile:
+        scalars["mass_rho2"] = density.mass(P, y)
+        scalars["E_rho"] = bud["E_rho"]
     return Frame(
         t=float(t),
         scalars=scalars,

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from tegap.gap import profiles
+from tegap.gap import density, profiles
 from tegap.gap.problem import GapProblem
 from tegap.model import strain
 
@@ -141,4 +141,6 @@ def initial_state(P: GapProblem) -> np.ndarray:
     for k, tw in enumerate(P.theta_wall):
         if tw is not None:
             y[lay.theta_nodes[0 if k == 0 else -1]] = tw * tw
+    if P.mobile:  # cumulative mass of the initial ρ₂ profile (tegap.gap.density)
+        y[lay.Q] = density.initial_Q(P)
     return y

@@ -23,6 +23,8 @@ def _d(x) -> sp.dia_matrix:
 def jacobian(R: Residual, t: float, y: np.ndarray, yp: np.ndarray, cj: float) -> sp.csr_matrix:
     """The Jacobian of R.evaluate at (t, y, ẏ) as a sparse (banded) matrix."""
     P = R.P
+    if P.mobile:
+        raise NotImplementedError("analytic Jacobian of a mobile ρ₂: see tegap.gap.density")
     q, m, lay = P.quad, P.model, P.layout
     n = lay.n
     ypm = R.modified_rates(t, yp)

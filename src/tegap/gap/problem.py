@@ -9,14 +9,14 @@ profile with its K(ρ₂)/K and λ(ρ₂)/λ scales (`tegap.model.material.densi
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import skfem
 
 from tegap.drive import DriveSignal
 from tegap.errors import CaseError
-from tegap.gap import profiles
+from tegap.gap import density, profiles
 from tegap.gap.assemble import Operators, assemble
 from tegap.gap.mesh import GapMesh, build_mesh
 from tegap.gap.spaces import (
@@ -71,6 +71,18 @@ class GapProblem:
     sources: Sources | None
     cbasis: skfem.CellBasis
     dbasis: skfem.CellBasis
+    dens: density.DensityData | None = None  # mobile ρ₂ (tegap.gap.density); None: frozen or absent
+
+    @property
+    def mobile(self) -> bool:
+        return self.dens is not None
+
+    def scales(self, ps: PointSet, y: np.ndarray) -> Scales:
+        """The material scales at `ps` (the quadrature or the end points): frozen ones, or evaluated
+        from the current ρ₂ = ∂_yQ of a mobile density."""
+        if self.dens is None:
+            return self.sq if ps is self.quad else self.se
+        return Scales(*density.point_scales(self, ps, y))
 
     @property
     def L(self) -> float:
@@ -94,6 +106,8 @@ class GapProblem:
         for k, tw in enumerate(self.theta_wall):
             if tw is not None:
                 alg.append(int(lay.theta_nodes[0 if k == 0 else -1]))
+        if self.dens is not None:
+            alg.extend([self.dens.q0, self.dens.qL])
         return np.unique(np.array(alg, dtype=int))
 
 
@@ -133,20 +147,17 @@ def accumulator_names(material) -> tuple[str, ...]:
         names.append("aging_source")
     if material.strain_diffusion > 0:
         names.append("dissipated_strain_diffusion")
+    if material.density is not None and material.density.mode == "mobile":
+        names.append("dissipated_density")
     return tuple(names)
 
 
 def build_problem(case, *, sources: Sources | None = None, order: int | None = None) -> GapProblem:
     """Discretise one case (see module docstring). `order` overrides `gap.order` (tests)."""
     m = case.material
-    if m.density is not None and m.density.mode == "mobile":
-        raise CaseError(
-            "the gap solver does not implement a mobile density yet",
-            path="material.density.mode",
-            value="mobile",
-            has_value=True,
-            allowed="frozen",
-        )
+    mobile = m.density is not None and m.density.mode == "mobile"
+    if mobile:
+        density.check(m)
     if m.rho == 0 and m.eta == 0:
         raise CaseError("rho = 0 needs eta > 0 (v is undetermined otherwise)", path="material.eta")
     L, ne, k, grading, refine, scale = geometry(case)
@@ -166,12 +177,19 @@ def build_problem(case, *, sources: Sources | None = None, order: int | None = N
         dbn = skfem.CellBasis(gmesh.mesh, ed, quadrature=lobatto(k))
     dbe = skfem.CellBasis(gmesh.mesh, ed, quadrature=endq)
     acc = accumulator_names(m)
-    lay = build_layout(gmesh, cb, db, m.corotational, acc)
+    lay = build_layout(gmesh, cb, db, m.corotational, acc, mobile=mobile)
     ops = assemble(
         cb, db, dbe, cbn, lay, gmesh.h, rho=m.rho, eta=m.eta, D=m.meso.D, D_e=m.strain_diffusion
     )
     quad = point_set(cb, db, lay)
     ends = point_set(cbe, dbe, lay, weighted=False)
+    dens = None
+    if mobile:  # consistent P_k mass on the Q rows: ∫∂_tQ φ (tegap.gap.density)
+        from tegap.gap.assemble import embed, mass
+
+        dens = density.build(m, gmesh, cb, db, dbe, quad, ends, lay)
+        Mq = embed(skfem.asm(mass, cb), lay.Q, lay.Q, lay.n)
+        ops = replace(ops, M=(ops.M + Mq).tocsr())
     return GapProblem(
         case=case,
         model=MaterialModel(m),
@@ -192,4 +210,5 @@ def build_problem(case, *, sources: Sources | None = None, order: int | None = N
         sources=sources,
         cbasis=cb,
         dbasis=db,
+        dens=dens,
     )

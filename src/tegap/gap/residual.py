@@ -13,12 +13,16 @@ The θ mass and reaction use the point set `P.nodal` (P1: the Gauss quadrature, 
 Gauss–Lobatto points, lumped mass, see `tegap.gap.spaces.lobatto`), and so do E_m and the meso terms. Accumulators:
     ∂_t q_e = ∫_e D (per element and term),  ∂_t W = V σ(L),  ∂_t Q_wall = ½A · (θ-row reaction).
 All pointwise physics comes from `MaterialModel` at the quadrature points.
+A mobile ρ₂ (`tegap.gap.density`) adds the cumulative-mass rows ∫∂_tQ φ + M∫μ₂∂_yφ = 0 with
+Q(0) = 0, Q(L) = mass, evaluates K(ρ₂), λ(ρ₂) from the current ρ₂ = ∂_yQ (`P.scales`), and adds
+E_ρ = ∫w₀ + ½k_ρ(∂ρ₂)² to the energy and ∫M(∂_yμ₂)² to the dissipation.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from tegap.gap import density
 from tegap.gap.problem import GapProblem
 from tegap.gap.spaces import PointSet
 from tegap.model import strain
@@ -67,6 +71,7 @@ class Residual:
             owner = np.concatenate([owner, owner[: len(lay.eps_d)]])
             Kel = P.model.K * P.quad.per_element(P.sq.K) / P.mesh.h
             self.sd_idx, self.sd_owner, self.sd_K = idx, owner, Kel[owner]
+        self.q_dir = [P.dens.q0, P.dens.qL] if P.mobile else []
         self.last: dict = {}
 
     # ------------------------------------------------------------------ pieces
@@ -78,6 +83,8 @@ class Residual:
             ypm[self.vL] = self.P.drive.rate(t)
         for i, _, _ in self.theta_dir:
             ypm[i] = 0.0
+        for i in self.q_dir:
+            ypm[i] = 0.0
         return ypm
 
     def evaluate(self, t: float, y: np.ndarray, yp: np.ndarray) -> tuple[np.ndarray, dict]:
@@ -87,7 +94,8 @@ class Residual:
         if not np.isfinite(y).all():
             raise FieldError(int(np.argmin(np.isfinite(y))), t)
         ypm = self.modified_rates(t, yp)
-        f = point_fields(P, q, P.sq, y)
+        sq = P.scales(q, y)
+        f = point_fields(P, q, sq, y)
         gd, th, e, ed, st, g = f["gd"], f["th"], f["e"], f["ed"], f["st"], f["g"]
         re, rd = strain.rates(e, ed, gd, g, self.corot)
         qn = P.nodal  # θ mass/reaction quadrature (Gauss for P1, lumped Gauss–Lobatto for P2)
@@ -107,6 +115,8 @@ class Residual:
         if self.corot:
             r -= q.Ed_T @ rd
         r -= qn.T_T @ reac
+        if P.mobile:
+            density.residual_rows(P, r, y, ypm, f, s.get("Q") if P.sources is not None else None)
 
         # walls
         sigma_L = float(r[self.vL])
@@ -124,7 +134,7 @@ class Residual:
             r[i] = y[i] - val
 
         # energy accumulators
-        diss = m.dissipation(e, ed, th, gd, P.sq.K, P.sq.lam)
+        diss = m.dissipation(e, ed, th, gd, sq.K, sq.lam)
         acc = lay.acc
         r[acc["dissipated_elastic"]] = yp[acc["dissipated_elastic"]] - q.per_element(
             diss["elastic"]
@@ -134,12 +144,16 @@ class Residual:
         if "heating_lost" in acc:
             r[acc["heating_lost"]] = yp[acc["heating_lost"]] - qn.per_element(dn["heating_lost"])
         if "aging_source" in acc:
-            src = m.aging_source(e, ed, th, q.T @ ypm, P.sq.K)
+            src = m.aging_source(e, ed, th, q.T @ ypm, sq.K)
             r[acc["aging_source"]] = yp[acc["aging_source"]] - q.per_element(src)
         if "dissipated_strain_diffusion" in acc:
             r[acc["dissipated_strain_diffusion"]] = yp[
                 acc["dissipated_strain_diffusion"]
             ] - self.strain_diffusion_power(y)
+        if "dissipated_density" in acc:
+            r[acc["dissipated_density"]] = yp[
+                acc["dissipated_density"]
+            ] - density.dissipation_per_element(P, ypm)
         gl = lay.glob
         r[gl["work"]] = yp[gl["work"]] - power
         r[gl["work_abs"]] = yp[gl["work_abs"]] - abs(power)
@@ -152,7 +166,11 @@ class Residual:
         """Per element 2D_e Σ_i K_i ε_i (a_DG ε)_i: the power of +D_e∂²ε against σ^e (K per element)."""
         ae = self.P.ops.Adg @ y
         i = self.sd_idx
-        contrib = 2.0 * self.D_e * self.sd_K * y[i] * ae[i]
+        K = self.sd_K
+        if self.P.mobile:  # K per element from the current ρ₂
+            P = self.P
+            K = (P.model.K * P.quad.per_element(P.scales(P.quad, y).K) / P.mesh.h)[self.sd_owner]
+        contrib = 2.0 * self.D_e * K * y[i] * ae[i]
         return np.bincount(self.sd_owner, contrib, minlength=self.P.mesh.n_elements)
 
     def __call__(self, t: float, y: np.ndarray, yp: np.ndarray, res: np.ndarray) -> None:
@@ -161,15 +179,20 @@ class Residual:
 
     # ------------------------------------------------------------------ energy
     def energies(self, y: np.ndarray) -> dict:
-        """E_kin = ½ρ vᵀM v + ½m_wV², E_el = ∫w_el, E_m = ∫½Aθ (MODEL.md §2.7)."""
+        """E_kin = ½ρ vᵀM v + ½m_wV², E_el = ∫w_el, E_m = ∫½Aθ (MODEL.md §2.7), E_ρ (mobile ρ₂)."""
         P = self.P
         q = P.quad
-        f = point_fields(P, q, P.sq, y)
+        sq = P.scales(q, y)
+        f = point_fields(P, q, sq, y)
         v = y
         e_kin = 0.5 * P.rho * float(v @ (P.ops.Mv @ v)) + 0.5 * P.wall_mass * float(y[self.vL]) ** 2
-        e_el = float(np.sum(q.w * P.model.elastic_energy(f["e"], f["ed"], f["th"], P.sq.K)))
+        e_el = float(np.sum(q.w * P.model.elastic_energy(f["e"], f["ed"], f["th"], sq.K)))
         e_m = float(np.sum(P.nodal.w * P.model.meso_energy(P.nodal.T @ y)))
-        return {"E_kin": e_kin, "E_el": e_el, "E_m": e_m, "E": e_kin + e_el + e_m}
+        out = {"E_kin": e_kin, "E_el": e_el, "E_m": e_m, "E": e_kin + e_el + e_m}
+        if P.mobile:
+            out["E_rho"] = density.energy(P, y)
+            out["E"] += out["E_rho"]
+        return out
 
     def budget(self, y: np.ndarray) -> dict:
         """Every term of the energy budget and its relative residual (docs/ARCHITECTURE.md)."""
@@ -186,6 +209,7 @@ class Residual:
             "dissipated_meso": -1.0,
             "heating_lost": -1.0,
             "dissipated_strain_diffusion": -1.0,
+            "dissipated_density": -1.0,
             "aging_source": 1.0,
         }
         balance = work + heat + sum(sign[k] * v for k, v in terms.items())

@@ -15,7 +15,7 @@ import numpy as np
 
 from tegap.drive import output_times, segments
 from tegap.errors import RunFailure
-from tegap.gap.frames import COLUMNS, make_frame
+from tegap.gap.frames import columns_for, make_frame
 from tegap.gap.initial import initial_state
 from tegap.gap.problem import GapProblem, Sources, build_problem
 from tegap.gap.residual import Residual
@@ -52,7 +52,7 @@ def run_problem(
     """Integrate a built problem; returns the Final and the stepper outcome (final y, ẏ)."""
     case = P.case
     R = Residual(P)
-    observer.start(RunMeta(case=case, solver="gap", columns=COLUMNS))
+    observer.start(RunMeta(case=case, solver="gap", columns=columns_for(P)))
     t_start = None if restart is None else float(restart[0])
     t_out, legs = _legs(case, P, t_start)
     if restart is None:

@@ -27,6 +27,8 @@ from tegap.gap.mesh import GapMesh
 
 # rank of each unknown inside its key position (vertex: v, θ; element: ε, ε_d, v_mid, θ_mid, acc…)
 _RANK = {"v": 0, "theta": 1, "eps": 2, "eps_d": 3, "v_mid": 4, "theta_mid": 5, "acc": 6}
+# cumulative mass Q of a mobile ρ₂ (tegap.gap.density): after everything else at its position
+_RANK_Q = {"Q": 100, "Q_mid": 101}
 GLOBAL_LOWER = ("flux_lower",)
 GLOBAL_UPPER = ("flux_upper", "work", "work_abs", "E0")
 
@@ -80,6 +82,8 @@ class Layout:
     field: np.ndarray
     v_nodes: np.ndarray
     theta_nodes: np.ndarray
+    Q: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+    Q_nodes: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
 
     @property
     def v_lower(self) -> int:
@@ -96,8 +100,12 @@ def build_layout(
     dbasis: skfem.CellBasis,
     corotational: bool,
     acc_names: tuple[str, ...],
+    mobile: bool = False,
 ) -> Layout:
-    """Assign global indices by sorting every unknown by (position, rank)."""
+    """Assign global indices by sorting every unknown by (position, rank).
+
+    `mobile`: add the cumulative mass Q ∈ P_k of a mobile ρ₂ (`tegap.gap.density`), ranked after the
+    other unknowns at each position (a frozen-ρ₂ layout is unchanged)."""
     nodes = gmesh.nodes
     mid = gmesh.midpoints
     L = gmesh.L
@@ -123,6 +131,13 @@ def build_layout(
         keys_pos.append(cpos)
         keys_rank.append(rank)
         tags.append((name, nc))
+    if mobile:
+        crank_q = np.full(nc, _RANK_Q["Q"])
+        if nc > nv:
+            crank_q[cbasis.element_dofs[2]] = _RANK_Q["Q_mid"]
+        keys_pos.append(cpos)
+        keys_rank.append(crank_q)
+        tags.append(("Q", nc))
 
     # DG dofs: owned by their element
     nd = dbasis.N
@@ -178,6 +193,8 @@ def build_layout(
         field=fld,
         v_nodes=out["v"][:nv],
         theta_nodes=out["theta"][:nv],
+        Q=out.get("Q", np.zeros(0, dtype=int)),
+        Q_nodes=out["Q"][:nv] if "Q" in out else np.zeros(0, dtype=int),
     )
 
 
@@ -226,6 +243,10 @@ class PointSet:
     T_T: sp.csr_matrix = field(repr=False, default=None)
     E_T: sp.csr_matrix = field(repr=False, default=None)
     Ed_T: sp.csr_matrix | None = field(repr=False, default=None)
+    # mobile ρ₂ (tegap.gap.density): Q and ρ₂ = ∂_yQ at the points, and Qᵀ diag(w)
+    Q: sp.csr_matrix | None = field(repr=False, default=None)
+    dQ: sp.csr_matrix | None = field(repr=False, default=None)
+    Q_T: sp.csr_matrix | None = field(repr=False, default=None)
 
     def per_element(self, f: np.ndarray) -> np.ndarray:
         """∫_e f dy for every element (f at the points)."""
@@ -256,4 +277,9 @@ def point_set(
             "E_T": (W @ E).T.tocsr(),
             "Ed_T": (W @ Ed).T.tocsr() if Ed is not None else None,
         }
+    if len(layout.Q):
+        kw["Q"] = _eval_matrix(cbasis, layout.Q, n, False)
+        kw["dQ"] = _eval_matrix(cbasis, layout.Q, n, True)
+        if weighted:
+            kw["Q_T"] = (sp.diags(w) @ kw["Q"]).T.tocsr()
     return PointSet(V, dV, T, dT, E, Ed, w, y, ne, nq, **kw)

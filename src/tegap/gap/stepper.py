@@ -21,6 +21,7 @@ import numpy as np
 from sksundae.ida import IDA
 
 from tegap.errors import RunFailure
+from tegap.gap import density
 from tegap.gap.problem import GapProblem
 from tegap.gap.residual import FieldError, Residual, point_fields
 from tegap.model import elasticity
@@ -28,7 +29,14 @@ from tegap.model import elasticity
 log = logging.getLogger(__name__)
 
 ROOT_RETURN = 2
-FIELD_NAMES = {"theta": "T_m", "v": "v", "eps": "eps_e", "eps_d": "eps_d", "energy": "energy"}
+FIELD_NAMES = {
+    "theta": "T_m",
+    "v": "v",
+    "eps": "eps_e",
+    "eps_d": "eps_d",
+    "energy": "energy",
+    "Q": "rho2",
+}
 
 
 def bandwidth(P: GapProblem) -> tuple[int, int]:
@@ -37,6 +45,8 @@ def bandwidth(P: GapProblem) -> tuple[int, int]:
     q = P.quad
     ne = P.mesh.n_elements
     mats = [q.V, q.dV, q.T, q.E] + ([q.Ed] if q.Ed is not None else [])
+    if P.mobile:
+        mats.append(q.dQ)
     nz = sum(abs(A) for A in mats).tocoo()
     elem = nz.row // q.nq
     lo = np.full(ne, lay.n)
@@ -60,6 +70,8 @@ def bandwidth(P: GapProblem) -> tuple[int, int]:
         c = A.tocoo()
         if c.nnz:
             width = max(width, int(np.max(np.abs(c.row - c.col))))
+    if P.mobile:  # Q rows reach the neighbours' unknowns through μ₂ (and a_DG)
+        width = max(width, density.bandwidth(P))
     return width, width
 
 
@@ -131,14 +143,15 @@ class Stepper:
             if t > self._t_seen:
                 self._t_seen = t
                 self.steps += 1
-            f = point_fields(P, P.quad, P.sq, y)
+            sq = P.scales(P.quad, y)
+            f = point_fields(P, P.quad, sq, y)
             gde = P.quad.per_element(f["gd"]) / P.mesh.h
             top = np.max(gde * gde)
             out[0] = gde[0] ** 2 - 0.25 * top
             out[1] = gde[-1] ** 2 - 0.25 * top
             if self.quartic:
                 mat = P.model
-                K1 = mat.K * P.sq.K
+                K1 = mat.K * sq.K
                 out[2] = float(np.min(elasticity.yield_margin(f["e"], f["ed"], K1, mat.quartic_K2)))
             else:
                 out[2] = 1.0
@@ -180,6 +193,9 @@ class Stepper:
         for k, tw in enumerate(P.theta_wall):
             if tw is not None:
                 y[lay.theta_nodes[0 if k == 0 else -1]] = tw * tw
+        if P.mobile:
+            y[P.dens.q0] = 0.0
+            y[P.dens.qL] = P.dens.mass
 
     def run(self, legs, y, yp, emit, first: bool, t_out: np.ndarray) -> Outcome:
         """Integrate over `legs` (arrays of times; leg[0] is the start). `first`: leg 0 starts the run
@@ -248,9 +264,10 @@ class Stepper:
                             out.events.append({"event": f"band_{kind}_{wall}_wall", "t": te})
                             log.info("band edge %s the %s wall at t = %.6g", kind, wall, te)
                     if which[2] != 0:
-                        f = point_fields(P, P.quad, P.sq, y)
+                        sq = P.scales(P.quad, y)
+                        f = point_fields(P, P.quad, sq, y)
                         m = elasticity.yield_margin(
-                            f["e"], f["ed"], P.model.K * P.sq.K, P.model.quartic_K2
+                            f["e"], f["ed"], P.model.K * sq.K, P.model.quartic_K2
                         )
                         i = int(np.argmin(m))
                         out.static_yield = {"t": te, "y": float(P.quad.y[i])}

@@ -20,11 +20,11 @@ initial:
   # seed: a fluidised layer at the moving wall (T_m = 1 over the top ~5 healing lengths), solid below
   T_m: {type: tanh, y0: 95.0, left: 0.0, right: 1.0, width: 1.0}
 time:
-  t_end: 600.0
+  t_end: 400.0
   rtol: 1.0e-6
   atol: 1.0e-9
 output:
-  times: {count: 61}
+  times: {count: 41}
   vtu: true
 analysis:
   band_width: {threshold: 0.5}

@@ -131,6 +131,10 @@ class Stepper:
             calc_init_dt=1e-6 * max(tm.t_end, 1e-300),
             max_step=tm.max_step or 0.0,
             max_num_steps=tm.max_steps,
+            # BDF4/5 are not A-stable: on the banding transients (eigenvalues near the imaginary axis)
+            # order 5 cycled through error-test failures, 5–40x more work than order 3 (measured on
+            # the S1 band at 50, 60, 200 elements: 27 s vs 4.3 s), so the gap default is 3.
+            max_order=tm.max_order or 3,
             eventsfn=ev,
             num_events=3,
         )

@@ -56,7 +56,7 @@ def aging_modulus(
     theta: ArrayLike, K0: ArrayLike, Delta: float, alpha: float, T1: float
 ) -> tuple[np.ndarray, np.ndarray]:
     """K = K₀[1 + Δ exp(−αT_m²/T₁²)], Eq. (40); returns (K, dK/dθ) with θ = T_m²."""
-    th = np.maximum(np.asarray(theta, dtype=float), 0.0)
+    th = np.asarray(theta, dtype=float)  # smooth through θ = 0 (no clipping: see relaxation.rate)
     e = np.exp(-alpha * th / T1**2)
     return K0 * (1.0 + Delta * e), -K0 * Delta * alpha / T1**2 * e
 

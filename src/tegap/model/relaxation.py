@@ -74,7 +74,23 @@ def herschel_bulkley(
 
 
 def rate(theta: ArrayLike, relax, scale: ArrayLike = 1.0) -> tuple[np.ndarray, np.ndarray]:
-    """Dispatch on a `tegap.config.Relaxation` value: returns (1/τ, d(1/τ)/dθ)."""
+    """Dispatch on a `tegap.config.Relaxation` value: returns (1/τ, d(1/τ)/dθ).
+
+    For θ < 0 (round-off below the physical bound) the law is continued linearly, g(0) + g′(0⁺)θ, so g is
+    C¹ across θ = 0: clipping θ at 0 would leave a kink in the residual there that Newton's iteration
+    (with a difference-quotient Jacobian) trips over where θ hovers at round-off around 0 (a solid).
+    """
+    th = np.asarray(theta, dtype=float)
+    g, dg = _rate(th, relax, scale)
+    neg = th < 0
+    if np.any(neg):
+        g0, dg0 = _rate(np.zeros_like(th), relax, scale)
+        g = np.where(neg, g0 + dg0 * th, g)
+        dg = np.where(neg, dg0, dg)
+    return g, dg
+
+
+def _rate(theta: ArrayLike, relax, scale: ArrayLike = 1.0) -> tuple[np.ndarray, np.ndarray]:
     law = relax.law
     if law == "constant":
         return constant(theta, relax.tau, scale)

@@ -141,6 +141,7 @@ def solve(case, observer) -> Final:
             atol=case.time.atol,
             max_step=case.time.max_step,
             max_steps=case.time.max_steps,
+            max_order=case.time.max_order,
             stats=stats,
             on_output=emit,
             event=event_fn,

@@ -100,6 +100,7 @@ def flow_curve(case, observer) -> Final:
                 atol=case.time.atol,
                 max_step=case.time.max_step,
                 max_steps=case.time.max_steps,
+                max_order=case.time.max_order,
                 stats=stats,
                 on_output=lambda t, yk: None,
             )

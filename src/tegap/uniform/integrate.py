@@ -90,6 +90,7 @@ def integrate_leg(
     max_step: float | None,
     max_steps: int,
     stats: Stats,
+    max_order: int | None = None,
     on_output: Callable[[float, np.ndarray], None],
     event: Callable[[float, np.ndarray], float] | None = None,
 ) -> LegResult:
@@ -116,6 +117,7 @@ def integrate_leg(
         jacfn=jac,
         max_num_steps=max_steps,
         max_step=max_step or 0.0,
+        max_order=max_order or 5,
     )
     if event is not None:
 

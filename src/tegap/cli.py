@@ -14,8 +14,9 @@ import traceback
 from collections.abc import Sequence
 from pathlib import Path
 
-from tegap import __version__
+from tegap import __version__, interrupt
 from tegap.errors import EXIT_BAD_INPUT, EXIT_RUN_FAILED, CaseError, RunFailure
+from tegap.interrupt import Interrupted
 
 log = logging.getLogger("tegap")
 
@@ -165,6 +166,7 @@ def _cmd_plot(args: argparse.Namespace) -> int:
 def main(argv: Sequence[str] | None = None) -> int:
     logging.basicConfig(level=logging.WARNING, format="tegap: %(message)s")
     args = _parser().parse_args(argv)
+    restore = interrupt.install() if args.command in ("run", "sweep") else (lambda: None)
     try:
         if args.command == "list":
             return _cmd_list()
@@ -186,6 +188,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except CaseError as exc:
         print(f"tegap: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except Interrupted as exc:
+        print(f"tegap: {exc}; outputs so far are kept", file=sys.stderr)
+        return 130
     except RunFailure as exc:
         print(f"tegap: run failed: {exc}", file=sys.stderr)
         return EXIT_RUN_FAILED
@@ -200,6 +205,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             file=sys.stderr,
         )
         return 1
+    finally:
+        restore()
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -41,9 +41,17 @@ def _handler(signum, frame) -> None:  # pragma: no cover - exercised by a subpro
     _flag.set()
 
 
-def install() -> None:
-    """Install the handlers (main thread only; a no-op elsewhere, e.g. in Dask worker threads)."""
+def install():
+    """Install the handlers (main thread only; a no-op elsewhere, e.g. in Dask worker threads) and clear
+    the flag. Returns a function that restores the previous handlers."""
     if threading.current_thread() is not threading.main_thread():
-        return
-    signal.signal(signal.SIGINT, _handler)
-    signal.signal(signal.SIGTERM, _handler)
+        return lambda: None
+    clear()
+    previous = {sig: signal.signal(sig, _handler) for sig in (signal.SIGINT, signal.SIGTERM)}
+
+    def restore() -> None:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+        clear()
+
+    return restore

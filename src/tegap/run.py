@@ -13,7 +13,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from tegap import __version__
+from tegap import __version__, interrupt
 from tegap.config import Case, is_uniform
 from tegap.errors import RunFailure
 from tegap.results import Fanout, Final, Frame, Recorder, RunMeta
@@ -42,6 +42,7 @@ class Progress:
         self.t_end = 1.0
         self.name = ""
         self.count = 0
+        self.checkpointed = False  # gap runs with checkpoints stop after writing one instead
 
     def start(self, meta: RunMeta) -> None:
         self.t_end = meta.case.time.t_end
@@ -50,6 +51,8 @@ class Progress:
 
     def frame(self, frame: Frame) -> None:
         self.count += 1
+        if interrupt.requested() and not self.checkpointed:
+            raise interrupt.Interrupted(t=frame.t)
         if self.quiet:
             return
         frac = min(1.0, frame.t / self.t_end) if self.t_end > 0 else 1.0
@@ -114,6 +117,7 @@ def run_case(
     kwargs: dict[str, Any] = {}
     if kind == "gap":
         kwargs.update(_gap_restart_kwargs(case, out, resume))
+        progress.checkpointed = "checkpoint" in kwargs
     t0 = time.perf_counter()
     try:
         final = solve(case, observer, **kwargs)
@@ -147,19 +151,44 @@ def _plot(out: Path, frames: list[Frame]) -> None:
         log.warning("figures for %s were not drawn: %s", out, exc)
 
 
+def _case_hash(case: Case) -> str:
+    import hashlib
+
+    from tegap.config import dump_case
+
+    return hashlib.sha256(dump_case(case).encode()).hexdigest()[:16]
+
+
 def _gap_restart_kwargs(case: Case, out: Path, resume: bool) -> dict:
-    """Checkpoint writer and, with --resume, the restart state of an interrupted gap run."""
+    """Checkpoint writer and, with --resume, the restart state of an interrupted gap run.
+
+    The checkpoint (state, ẏ and the case's hash) is written at every output time; after writing it the
+    run stops if SIGINT/SIGTERM arrived (`tegap.interrupt`), so `--resume` continues from exactly there.
+    """
+    from tegap.errors import CaseError
     from tegap.io.checkpoint import read_checkpoint, write_checkpoint
 
     path = out / "checkpoint.npz"
+    digest = _case_hash(case)
     kwargs: dict[str, Any] = {}
     if case.output.checkpoint:
 
         def checkpoint(t, y, yp, meta=None):
-            write_checkpoint(path, t, y, yp, meta or {})
+            write_checkpoint(path, t, y, yp, {"case_hash": digest, **(meta or {})})
+            if interrupt.requested():
+                raise interrupt.Interrupted(t=float(t))
 
         kwargs["checkpoint"] = checkpoint
-    if resume and path.exists():
+    if resume:
+        if not path.exists():
+            log.warning("--resume: no checkpoint in %s, starting from t = 0", out)
+            return kwargs
         ck = read_checkpoint(path)
-        kwargs["restart"] = (ck["t"], ck["y"], ck["yp"])
+        if (ck.meta or {}).get("case_hash") != digest:
+            raise CaseError(
+                "the checkpoint belongs to a different case (or other --set values); "
+                "run without --resume or use another --out",
+                file=str(path),
+            )
+        kwargs["restart"] = (ck.t, ck.y, ck.yp)
     return kwargs

@@ -1,0 +1,66 @@
+"""Smoke test of the benchmark (scripts/bench.py, tegap.bench): JSON keys and peer accuracy, no timings."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+from pathlib import Path
+
+from tegap.bench import limit, runner
+from tegap.bench.cases import bench_case
+from tegap.bench.peer import solve_peer
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _bench_module():
+    spec = importlib.util.spec_from_file_location("bench_script", ROOT / "scripts" / "bench.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_peer_probe_agrees_with_tighter_peer():
+    case = bench_case("transient", 40)
+    loose = solve_peer(case, 1e-6, 1e-9)
+    tight = solve_peer(case, 1e-9, 1e-12)
+    for k in ("wall_stress", "T_m_wall"):
+        assert abs(loose.probe[k] - tight.probe[k]) <= 1e-4 * abs(tight.probe[k])
+    assert loose.steps > 0 and loose.newton_iters > 0 and loose.jac_evals > 0
+
+
+def test_dgbsv_limit_runs():
+    assert limit.time_dgbsv(200, 3, 3, repeats=2) > 0.0
+
+
+def test_benchmark_json_keys_tiny(monkeypatch):
+    monkeypatch.setattr(runner, "RTOL_LADDER", (1e-5, 1e-7))
+    summary = runner.benchmark(
+        sizes=(20, 40),
+        problems=("transient",),
+        orders=(1,),
+        repeats=1,
+        n_cal=20,
+        ref_max_n=20,
+        ref_rtol=1e-8,
+        uniform=False,
+        with_tegap=False,  # tegap at N = 20, 40 (h = 5ℓ) is under-resolved; see the tegap test below
+    )
+    text = json.dumps(_bench_module()._clean(summary))
+    out = json.loads(text)
+    for key in ("ratio_vs_peer", "ratio_vs_limit", "scaling_exponent", "rows"):
+        assert key in out
+    peer_rows = [r for r in out["rows"] if r["solver"] == "peer"]
+    assert [r["N"] for r in peer_rows] == [20, 40]
+    assert peer_rows[0]["probe_err"] <= 1e-4
+    assert isinstance(_bench_module().format_table(summary), str)
+
+
+def test_tegap_run_and_limit_row_when_gap_present():
+    if not runner.gap_available():
+        import pytest
+
+        pytest.skip("tegap.gap not available yet")
+    run = runner.run_tegap("transient", 100, 1, 1e-5)
+    assert run.steps > 0 and run.newton > 0 and run.n_dof > 0 and run.band[0] > 0
+    assert set(run.probe) == {"wall_stress", "T_m_wall"}

@@ -1,5 +1,5 @@
 name: overshoot
-description: "Fig. 4 upper: thixotropic overshoot after a rate jump, 1/tau = 10 T_m, r_m = 3/s, rate 2/s, T_m(0) = 1/s"
+description: "Fig. 4: thixotropic overshoot (T_m(0) = 1/s) and undershoot (T_m(0) = 4/s) after a rate jump to 2/s, 1/tau = 10 T_m, r_m = 3/s"
 solver: uniform
 material:
   K: 1.0
@@ -12,3 +12,5 @@ initial: {eps_e: 0.1, T_m: 1.0}
 time: {t_end: 3.0, rtol: 1.0e-10, atol: 1.0e-13}
 output:
   times: {count: 600}
+sweep:
+  initial.T_m: [1.0, 4.0]

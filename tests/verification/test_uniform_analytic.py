@@ -41,11 +41,11 @@ def peak(t: np.ndarray, y: np.ndarray, kind: str = "max") -> tuple[float, float]
 
 # ------------------------------------------------------------------------------------- U3, U4
 @pytest.mark.parametrize(
-    ("name", "gd_f", "eps10"),
-    [("polymer-jump-small.yaml", 0.2, 0.172414), ("polymer-jump-large.yaml", 2.0, 0.117663)],
+    ("gd_f", "eps10"),
+    [(0.2, 0.172414), (2.0, 0.117663)],  # the two points of the case's sweep (Fig. 2)
 )
-def test_polymer_jump_matches_eq14(name, gd_f, eps10):
-    rec, fin = run(name)
+def test_polymer_jump_matches_eq14(gd_f, eps10):
+    rec, fin = run("polymer-jump.yaml", f"drive.value={gd_f}")
     t = col(rec, "t")
     e_ref, d_ref = au.jump_corotational(t, 0.1, gd_f, 1.0)
     assert np.max(np.abs(col(rec, "eps_e") - e_ref)) < 1e-8
@@ -54,7 +54,7 @@ def test_polymer_jump_matches_eq14(name, gd_f, eps10):
 
 
 def test_polymer_jump_small_strain_matches_eq13():
-    rec, _ = run("polymer-jump-small.yaml", "material.corotational=false")
+    rec, _ = run("polymer-jump.yaml", "material.corotational=false")
     t = col(rec, "t")
     assert np.max(np.abs(col(rec, "eps_e") - au.jump_small_strain(t, 0.1, 0.2, 1.0))) < 1e-9
 
@@ -68,17 +68,21 @@ def test_meso_temperature_after_jump_matches_eq9():
 
 # ------------------------------------------------------------------------------------- U5
 @pytest.mark.parametrize(
-    ("name", "corot", "kind", "value", "when"),
-    [
-        ("overshoot.yaml", "false", "max", 0.145424, 0.117533),
-        ("undershoot.yaml", "false", "min", 0.055258, 0.0922126),
-        ("overshoot.yaml", "true", "max", 0.140263, 0.102312),
-        ("undershoot.yaml", "true", "min", 0.0546484, 0.0931396),
+    ("T_i", "corot", "kind", "value", "when"),
+    [  # the two points of overshoot.yaml's sweep (Fig. 4 upper and lower curve)
+        (1.0, "false", "max", 0.145424, 0.117533),
+        (4.0, "false", "min", 0.055258, 0.0922126),
+        (1.0, "true", "max", 0.140263, 0.102312),
+        (4.0, "true", "min", 0.0546484, 0.0931396),
     ],
 )
-def test_fig4_extremum_matches_reference(name, corot, kind, value, when):
+def test_fig4_extremum_matches_reference(T_i, corot, kind, value, when):
     rec, _ = run(
-        name, f"material.corotational={corot}", "time.t_end=0.3", "output.times={count: 3000}"
+        "overshoot.yaml",
+        f"initial.T_m={T_i}",
+        f"material.corotational={corot}",
+        "time.t_end=0.3",
+        "output.times={count: 3000}",
     )
     v, tv = peak(col(rec, "t"), col(rec, "eps_e"), kind)
     assert v == pytest.approx(value, rel=2e-6)

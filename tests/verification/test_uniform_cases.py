@@ -70,9 +70,7 @@ def _static(rec, fin, case):
 # file → (overrides for a reduced run, headline (value, expected, rel))
 TABLE = {
     "overshoot.yaml": (["time.t_end=0.5", "output.times={count: 500}"], _fig4),
-    "undershoot.yaml": (["time.t_end=0.5", "output.times={count: 500}"], _fig4),
-    "polymer-jump-small.yaml": (["time.t_end=3.0", "output.times={count: 30}"], _jump),
-    "polymer-jump-large.yaml": (["time.t_end=3.0", "output.times={count: 30}"], _jump),
+    "polymer-jump.yaml": (["time.t_end=3.0", "output.times={count: 30}"], _jump),
     "rate-inversion.yaml": (["time.t_end=1.0"], _inversion),
     "flow-curve.yaml": (["flow_curve.rates={log: {from: 1.0e-8, count: 15}}"], _flow),
     "moduli-amplitude.yaml": (

@@ -9,6 +9,7 @@ from pathlib import Path
 
 from tegap.io.rundir import load_run
 from tegap.plots.gap import plot_gap
+from tegap.plots.paper import hysteresis
 from tegap.plots.uniform import plot_uniform
 from tegap.results import Frame
 
@@ -33,6 +34,7 @@ def plot_run(run_dir: str | os.PathLike[str], frames: Sequence[Frame] | None = N
         files = plot_gap(run.history, run.frames, run.case, run.name, fig_dir)
     elif run.history is not None and "t" in run.history:
         files = plot_uniform(run.history, run.case, run.summary, run.name, fig_dir)
+        files += hysteresis(run.history, run.case, run.name, fig_dir)
     else:
         log.warning("%s: no history.csv, nothing to plot", d)
         files = []

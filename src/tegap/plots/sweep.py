@@ -132,4 +132,7 @@ def plot_sweep(sweep_dir: str | os.PathLike[str]) -> list[Path]:
         note = f", {n_failed} failed point(s) not shown" if n_failed else ""
         fig.suptitle(f"Sweep {d.name}: {section} results vs {xparam} ({len(ok)} points{note})")
         files.append(save(fig, d / "figures" / f"sweep_{section}.png"))
+    from tegap.plots.paper import sweep_figures
+
+    files += sweep_figures(d, params, rows)
     return files

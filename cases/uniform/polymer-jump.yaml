@@ -1,5 +1,5 @@
-name: polymer-jump-small
-description: "Fig. 2 solid line: polymer rate jump, tau = 1 s, rate tau 0.1 -> 0.2 from the critical state, co-rotational (Eq. (14))"
+name: polymer-jump
+description: "Fig. 2: polymer rate jumps, tau = 1 s, rate tau 0.1 -> 0.2 (solid) and -> 2 (dashed, rotation of Eq. (14)), co-rotational"
 solver: uniform
 material:
   K: 1.0
@@ -12,3 +12,5 @@ initial: {critical: true}
 time: {t_end: 10.0, rtol: 1.0e-11, atol: 1.0e-14}
 output:
   times: {count: 400}
+sweep:
+  drive.value: [0.2, 2.0]

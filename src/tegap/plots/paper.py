@@ -168,3 +168,51 @@ def hysteresis(
     b.legend(fontsize=8)
     fig.suptitle(title(case, name, "Rate inversions: ε^e vs t and vs total strain (hysteresis)"))
     return [save(fig, fig_dir / "hysteresis.png")]
+
+
+def static_yield(
+    history: Mapping[str, np.ndarray],
+    case: Mapping[str, Any] | None,
+    summary: Mapping[str, Any] | None,
+    name: str,
+    fig_dir: Path,
+) -> list[Path]:
+    """Tilted plane (Sec. "Static Yield-Stress"): σ and σ^e rising until the state leaves the yield circle
+    of Eq. (18), with σ^Y = [K₁ − K₂ε_Y²]ε_Y, ε_Y = √(K₁/3K₂) (ε_d = 0), and the yield point marked."""
+    ev = (summary or {}).get("static_yield")
+    if not ev or get(case, "material.elasticity.law") != "quartic":
+        return []
+    K1 = float(get(case, "material.K"))
+    K2 = float(get(case, "material.elasticity.K2"))
+    eps_y = math.sqrt(K1 / (3.0 * K2))
+    sig_y = (K1 - K2 * eps_y**2) * eps_y
+    t = history["t"]
+    fig, axes = new_figure(1, 2, size=(11.0, 4.2))
+    a, b = axes[0]
+    a.plot(t, history["sigma"], lw=1.6, label="σ (wall stress)")
+    if "sigma_e" in history:
+        a.plot(t, history["sigma_e"], "--", lw=1.4, label="σ^e")
+    a.axhline(sig_y, color="C3", ls=":", label=f"σ^Y = {sig_y:.6g} (Eq. (18), (19))")
+    a.plot(
+        [ev["t"]],
+        [ev.get("sigma_e", ev.get("sigma"))],
+        "kx",
+        ms=9,
+        label=f"yield at t = {ev['t']:.4g}",
+    )
+    a.set_xlabel(label("t"))
+    a.set_ylabel(label("sigma"))
+    a.legend(fontsize=8)
+    e = np.linspace(0, 1.2 * eps_y, 300)
+    b.plot(e, (K1 - K2 * e**2) * e, color="0.5", label="σ^e(ε) of the quartic energy")
+    b.plot(
+        history["eps_e"], history.get("sigma_e", history["sigma"]), lw=1.8, label="path of the run"
+    )
+    b.axvline(eps_y, color="C3", ls=":", label=f"yield radius √(K₁/3K₂) = {eps_y:.6g}")
+    b.set_xlabel(label("eps_e"))
+    b.set_ylabel("σ^e (units of K)")
+    b.legend(fontsize=8)
+    for ax in (a, b):
+        ax.grid(alpha=0.3)
+    fig.suptitle(title(case, name, "Static yield on a tilted plane: stress rising until yield"))
+    return [save(fig, fig_dir / "static_yield.png")]

@@ -9,7 +9,7 @@ from pathlib import Path
 
 from tegap.io.rundir import load_run
 from tegap.plots.gap import plot_gap
-from tegap.plots.paper import hysteresis
+from tegap.plots.paper import hysteresis, static_yield
 from tegap.plots.uniform import plot_uniform
 from tegap.results import Frame
 
@@ -35,6 +35,7 @@ def plot_run(run_dir: str | os.PathLike[str], frames: Sequence[Frame] | None = N
     elif run.history is not None and "t" in run.history:
         files = plot_uniform(run.history, run.case, run.summary, run.name, fig_dir)
         files += hysteresis(run.history, run.case, run.name, fig_dir)
+        files += static_yield(run.history, run.case, run.summary, run.name, fig_dir)
     else:
         log.warning("%s: no history.csv, nothing to plot", d)
         files = []

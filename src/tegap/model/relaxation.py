@@ -76,14 +76,16 @@ def herschel_bulkley(
 def rate(theta: ArrayLike, relax, scale: ArrayLike = 1.0) -> tuple[np.ndarray, np.ndarray]:
     """Dispatch on a `tegap.config.Relaxation` value: returns (1/τ, d(1/τ)/dθ).
 
-    For θ < 0 (round-off below the physical bound) the law is continued linearly, g(0) + g′(0⁺)θ, so g is
-    C¹ across θ = 0: clipping θ at 0 would leave a kink in the residual there that Newton's iteration
+    For θ < 0 (round-off below the physical bound) the hybrid law is continued linearly, g(0) + g′(0⁺)θ,
+    so g is C¹ across θ = 0: clipping θ at 0 would leave a kink in the residual there that Newton's iteration
     (with a difference-quotient Jacobian) trips over where θ hovers at round-off around 0 (a solid).
     """
     th = np.asarray(theta, dtype=float)
     g, dg = _rate(th, relax, scale)
     neg = th < 0
-    if np.any(neg):
+    # Only where g′(0) is a property of the law (hybrid: λ₁/T₀); the smoothed power laws have a slope
+    # ~θ_reg^(p−1) at 0 that would turn round-off θ < 0 into a large negative 1/τ: those stay clipped.
+    if relax.law == "hybrid" and np.any(neg):
         g0, dg0 = _rate(np.zeros_like(th), relax, scale)
         g = np.where(neg, g0 + dg0 * th, g)
         dg = np.where(neg, dg0, dg)

@@ -130,7 +130,18 @@ def _cmd_run(
             quiet=args.quiet,
             plots=not args.no_plots,
         )
-        return 0 if result.all_ok else EXIT_RUN_FAILED
+        failed = [r for r in result.rows if r.get("status") != "ok"]
+        if failed:
+            first = failed[0]
+            print(
+                f"tegap: sweep: {len(failed)} of {len(result.rows)} points failed "
+                f"(see {result.out_dir / 'sweep.csv'}); first: {first['folder']}: {first['reason']}",
+                file=sys.stderr,
+            )
+            return EXIT_RUN_FAILED
+        if not args.quiet:
+            print(f"{case.name}: sweep of {len(result.rows)} points ok → {result.out_dir}")
+        return 0
     from tegap.run import run_case
 
     summary = run_case(

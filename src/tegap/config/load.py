@@ -299,8 +299,8 @@ def case_from_dict(
 ) -> Case:
     raw = _deep_copy(raw)
     for text in overrides:
-        key, value = parse_override(text)
         try:
+            key, value = parse_override(text)
             apply_override(raw, key, value)
         except CaseError as exc:
             raise exc.with_file(source or "<case>") from None

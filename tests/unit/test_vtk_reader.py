@@ -8,7 +8,7 @@ import xml.etree.ElementTree as ET
 import meshio
 import numpy as np
 import pytest
-from vtkmodules import vtkIOXML as vtk_xml  # the test extra installs vtk: no skipping
+from vtkmodules.vtkIOXML import vtkXMLUnstructuredGridReader  # vtk is in the test extra
 from vtkmodules.util.numpy_support import vtk_to_numpy
 
 from tegap.config import case_from_dict
@@ -38,7 +38,7 @@ def test_vtu_series_reads_with_vtk_and_meshio(tmp_path):
     assert [float(s.get("timestep")) for s in sets] == pytest.approx([0.0, 0.5, 1.0, 1.5, 2.0])
     for ds in sets:
         path = tmp_path / ds.get("file")
-        reader = vtk_xml.vtkXMLUnstructuredGridReader()
+        reader = vtkXMLUnstructuredGridReader()
         reader.SetFileName(str(path))
         reader.Update()
         grid = reader.GetOutput()

@@ -8,8 +8,8 @@ import xml.etree.ElementTree as ET
 import meshio
 import numpy as np
 import pytest
-from vtkmodules.vtkIOXML import vtkXMLUnstructuredGridReader  # vtk is in the test extra
 from vtkmodules.util.numpy_support import vtk_to_numpy
+from vtkmodules.vtkIOXML import vtkXMLUnstructuredGridReader  # vtk is in the test extra
 
 from tegap.config import case_from_dict
 from tegap.results import VTU_FIELDS

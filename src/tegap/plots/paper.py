@@ -130,11 +130,61 @@ def sweep_moduli(
     return [save(fig, sweep_dir / "figures" / "sweep_moduli.png")]
 
 
+def sweep_band(
+    sweep_dir: Path, params: Sequence[str], rows: Sequence[Mapping[str, str]]
+) -> list[Path]:
+    """S1 / Fig. 7 from a wall-velocity sweep of a homogeneous hybrid gap with `analysis.band_width`:
+    `plots.reference.plot_band_sweep` with σ*, γ̇_F and the flow curve of `analytic_gap`."""
+    from tegap.plots.reference import plot_band_sweep
+
+    points = _point_dirs(sweep_dir, rows)
+    if params[:1] != ["drive.value"] or not points:
+        return []
+    case0 = _case(points[0][1])
+    rel = get(case0, "material.relaxation") or {}
+    if (
+        case0.get("gap") is None
+        or get(case0, "analysis.band_width") is None
+        or rel.get("law") != "hybrid"
+        or get(case0, "drive.control") != "rate"
+        or (get(case0, "material.density") or {}).get("profile", {}).get("type", "uniform")
+        != "uniform"
+    ):
+        return []
+
+    def num(r: Mapping[str, str], k: str) -> float:
+        try:
+            return float(r.get(k, "nan"))
+        except ValueError:
+            return math.nan
+
+    data = [
+        {
+            "V": num(r, "drive.value"),
+            "d": num(r, "analysis.band_width.d"),
+            "gamma_dot_band": num(r, "analysis.band_width.gamma_dot_max"),
+            "sigma": num(r, "analysis.band_width.sigma"),
+        }
+        for r, _ in points
+    ]
+    out = plot_band_sweep(
+        data,
+        L=float(get(case0, "gap.L")),
+        K=float(get(case0, "material.K")),
+        eta=float(get(case0, "material.eta")),
+        lambda1=float(rel["lambda1"]),
+        T0=float(rel["T0"]),
+        f=float(get(case0, "material.meso.f") or 1.0),
+        out=sweep_dir / "figures" / "sweep_fig7.png",
+    )
+    return [out]
+
+
 def sweep_figures(
     sweep_dir: Path, params: Sequence[str], rows: Sequence[Mapping[str, str]]
 ) -> list[Path]:
     files: list[Path] = []
-    for fn in (sweep_histories, sweep_moduli):
+    for fn in (sweep_histories, sweep_moduli, sweep_band):
         try:
             files += fn(sweep_dir, params, rows)
         except Exception as exc:  # an optional figure never fails the sweep

@@ -77,3 +77,22 @@ def test_list_shows_shipped_cases(repo_root):
     assert any(line.startswith("uniform/") for line in lines)
     for line in r.stdout.splitlines():
         assert line.split()[0].endswith(".yaml")
+
+
+def test_failing_gap_run_exits_3_and_keeps_outputs(tmp_path):
+    from tests.verification.test_restart import CASE
+
+    case = _case(tmp_path, CASE)
+    out = tmp_path / "out"
+    r = _tegap("run", str(case), "--out", str(out), "--set", "time.max_steps=3", "--quiet")
+    assert r.returncode == 3, r.stderr
+    assert "Traceback" not in r.stderr
+    line = next(ln for ln in r.stderr.splitlines() if ln.startswith("tegap: run failed"))
+    assert "at t = " in line and "y = " in line and "field " in line
+    import json
+
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "failed" and summary["reason"] in line
+    assert summary["failure"]["t"] is not None and summary["failure"]["field"]
+    assert (out / "history.csv").read_text().startswith("t,")  # the t = 0 row was kept
+    assert (out / "profiles.pvd").exists() and (out / "case.yaml").exists()

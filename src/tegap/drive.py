@@ -83,6 +83,14 @@ class DriveSignal:
         pts = {p[1] for p in self.pieces if 0 < p[1] < t_end}
         return sorted(pts)
 
+    def magnitude(self) -> float:
+        """max |drive| over the whole protocol (a scale for tolerances)."""
+        if self.osc is not None:
+            mean, amp, _, _ = self.osc
+            return abs(mean) + abs(amp)
+        vals = [abs(self.before)] + [abs(x) for p in self.pieces for x in (p[3], p[4])]
+        return max(vals)
+
     def initial(self) -> float:
         """The value just after t = 0."""
         return float(self.value(0.0))

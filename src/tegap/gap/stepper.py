@@ -103,6 +103,31 @@ def _locate(P: GapProblem, y, yp, rtol, atol) -> tuple[float | None, str | None]
     return float(lay.pos[i]), FIELD_NAMES.get(lay.field[i], lay.field[i])
 
 
+def atol_vector(P: GapProblem) -> np.ndarray:
+    """Absolute tolerances per unknown: `time.atol` is in the units of ε (dimensionless) and θ; the
+    velocities get `atol`·V_ref, V_ref the drive's largest wall velocity (rate control) or L·Σ_max/η
+    (stress control).
+
+    Measured (S1 band, 400 P1 elements, V = 40, rtol 1e-6, atol 1e-9): with the same absolute atol on v
+    as on ε, IDA's error test on the algebraic velocities of the solid (v is set by ε through
+    γ̇ = (σ − Kε)/η, so δv ~ (LK/η)·δε ≫ atol) failed step after step: 11 828 steps, 22 285 Jacobians,
+    176 s; with atol·V on v: 743 steps, 45 Jacobians, 0.7 s, the same wall stress to 5e-9 relative and
+    an energy residual of 3.6e-8.
+    """
+    tm = P.case.time
+    a = np.full(P.layout.n, tm.atol)
+    m = P.model.material
+    mag = P.drive.magnitude()
+    if P.control == "rate":
+        v_ref = mag
+    else:
+        v_ref = P.mesh.L * mag / m.eta if m.eta > 0 else mag
+    if not np.isfinite(v_ref) or v_ref <= 0:
+        v_ref = 1.0
+    a[P.layout.field == "v"] *= v_ref
+    return a
+
+
 class Stepper:
     """Integrates one problem over the output legs, calling `emit(t, y, yp)` at the output times."""
 
@@ -122,7 +147,7 @@ class Stepper:
         self.ida = IDA(
             R,
             rtol=tm.rtol,
-            atol=tm.atol,
+            atol=atol_vector(P),
             linsolver="band",
             lband=self.band[0],
             uband=self.band[1],

@@ -213,8 +213,8 @@ def chemical_potential(P, y: np.ndarray, fields: dict) -> tuple[np.ndarray, np.n
     return mu, rc
 
 
-def residual_rows(P, r: np.ndarray, y: np.ndarray, ypm: np.ndarray, fields: dict, src) -> None:
-    """Add the Q rows (M_Q ∂_tQ is in ops.M) and set the wall rows, in place."""
+def residual_rows(P, r: np.ndarray, y: np.ndarray, fields: dict, src) -> np.ndarray:
+    """Add the Q rows (M_Q ∂_tQ is in ops.M) and set the wall rows, in place; returns μ₂ (DG)."""
     D = P.dens
     mu, _ = chemical_potential(P, y, fields)
     r += D.M * (D.B @ mu)
@@ -222,14 +222,18 @@ def residual_rows(P, r: np.ndarray, y: np.ndarray, ypm: np.ndarray, fields: dict
         r -= P.quad.Q_T @ src
     r[D.q0] = y[D.q0]
     r[D.qL] = y[D.qL] - D.mass
+    return mu
 
 
-def dissipation_per_element(P, ypm: np.ndarray) -> np.ndarray:
-    """∫_e (∂_tQ)²/M = ∫_e M(∂_yμ₂)² per element (0 for M = 0)."""
-    if P.dens.M <= 0:
-        return np.zeros(P.mesh.n_elements)
-    qd = P.quad.Q @ ypm
-    return P.quad.per_element(qd * qd / P.dens.M)
+def dissipation_per_element(P, mu: np.ndarray, ypm: np.ndarray) -> np.ndarray:
+    """−∫_e μ₂ ∂_y∂_tQ per element: sums to ∫(∂_tQ)²/M = ∫M(∂_yμ₂)² on a solution of the Q rows.
+
+    Written linear in ∂_tQ on purpose: the quadratic form ∫(∂_tQ)²/M made IDA's consistent-initial-
+    value line search fail for P2. It is also exactly the ρ₂-rate of E_el + E_ρ (module docstring), so
+    the budget closes whatever the Newton residual of the Q rows.
+    """
+    q = P.quad
+    return -q.per_element((P.dens.Eq @ mu) * (q.dQ @ ypm))
 
 
 def energy(P, y: np.ndarray) -> float:

@@ -115,8 +115,9 @@ class Residual:
         if self.corot:
             r -= q.Ed_T @ rd
         r -= qn.T_T @ reac
+        mu2 = None
         if P.mobile:
-            density.residual_rows(P, r, y, ypm, f, s.get("Q") if P.sources is not None else None)
+            mu2 = density.residual_rows(P, r, y, f, s.get("Q") if P.sources is not None else None)
 
         # walls
         sigma_L = float(r[self.vL])
@@ -153,7 +154,7 @@ class Residual:
         if "dissipated_density" in acc:
             r[acc["dissipated_density"]] = yp[
                 acc["dissipated_density"]
-            ] - density.dissipation_per_element(P, ypm)
+            ] - density.dissipation_per_element(P, mu2, ypm)
         gl = lay.glob
         r[gl["work"]] = yp[gl["work"]] - power
         r[gl["work_abs"]] = yp[gl["work_abs"]] - abs(power)

@@ -57,10 +57,7 @@ def test_benchmark_json_keys_tiny(monkeypatch):
 
 
 def test_tegap_run_and_limit_row_when_gap_present():
-    if not runner.gap_available():
-        import pytest
-
-        pytest.skip("tegap.gap not available yet")
+    assert runner.gap_available()
     run = runner.run_tegap("transient", 100, 1, 1e-5)
     assert run.steps > 0 and run.newton > 0 and run.n_dof > 0 and run.band[0] > 0
     assert set(run.probe) == {"wall_stress", "T_m_wall"}

@@ -110,15 +110,13 @@ def test_gap_equals_uniform_odes(control, corot):
     assert abs(final.energy["residual"]) < 1e-6
 
 
-def test_gap_equals_uniform_core_when_available():
-    uniform = pytest.importorskip("tegap.uniform")
+def test_gap_equals_uniform_core():
+    from tegap import uniform
+
     case = case_from_dict(_raw("rate", True))
     rg, ru = Recorder(), Recorder()
     gap.solve(case, rg)
-    try:
-        uniform.solve(case, ru)
-    except Exception as exc:  # the colleague's core may still be in flux
-        pytest.skip(f"tegap.uniform.solve not usable yet: {exc}")
+    uniform.solve(case, ru)
     tu = ru.column("t")
     tg = rg.column("t")
     assert np.allclose(tu, tg)

@@ -226,8 +226,10 @@ class Perturbation:
 @dataclass(frozen=True)
 class Initial:
     """Initial state: numbers (uniform) or profiles. `critical: true` starts in the steady state of the
-    initial drive (Eq. (5) with T_m = f|γ̇|). `T_m_wall_seed` seeds a meso-temperature bump at the moving
-    wall (S1 sweeps)."""
+    drive before t = 0 (Eq. (5) with T_m = f|γ̇|). A meso-temperature seed at the moving wall (S1 sweeps)
+    is a `tanh` or `table` profile of T_m. Gap runs start with the homogeneous velocity of the drive before
+    t = 0 (`drive.initial_value`, else the constant `drive.value`): a start from rest with inertia needs a
+    protocol with `initial_value: 0`."""
 
     eps_e: float | Profile = 0.0
     eps_d: float | Profile = 0.0

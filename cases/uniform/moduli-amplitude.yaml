@@ -1,5 +1,5 @@
 name: moduli-amplitude
-description: "Fig. X / Eq. (60): G', G'' vs strain amplitude, 1/tau = 2 T_m, K = 100 Pa, eta omega = 6 Pa, r_m = 0.001 (time domain vs Eq. (60))"
+description: "G', G'' vs strain amplitude (the paper's figure of Eq. (60)), 1/tau = 2 T_m, K = 100 Pa, eta omega = 6 Pa, r_m = 0.001 (time domain vs Eq. (60))"
 # rate = A cos(omega t): strain amplitude gamma0 = A/omega, rms strain = A/(omega sqrt 2) = T_m(0)/omega;
 # T_m starts at its cycle-averaged steady value <T_m^2> = A^2/2 (omega >> r_m).
 solver: uniform

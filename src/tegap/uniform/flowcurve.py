@@ -96,11 +96,7 @@ def flow_curve(case, observer) -> Final:
                 system,
                 y,
                 times,
-                rtol=case.time.rtol,
-                atol=case.time.atol,
-                max_step=case.time.max_step,
-                max_steps=case.time.max_steps,
-                max_order=case.time.max_order,
+                time=case.time,
                 stats=stats,
                 on_output=lambda t, yk: None,
             )

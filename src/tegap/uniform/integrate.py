@@ -85,20 +85,20 @@ def integrate_leg(
     y0: np.ndarray,
     times: np.ndarray,
     *,
-    rtol: float,
-    atol: float,
-    max_step: float | None,
-    max_steps: int,
+    time,
     stats: Stats,
-    max_order: int | None = None,
     on_output: Callable[[float, np.ndarray], None],
     event: Callable[[float, np.ndarray], float] | None = None,
 ) -> LegResult:
     """Integrate from times[0] to times[-1]; call on_output(t, y) at every times[1:] (interpolated).
 
+    `time`: the case's `tegap.config.Time` (rtol, atol, max_step, max_steps, max_order).
+
     `event(t, y)`: a scalar whose downward zero crossing ends the run (static yield); the leg then
     returns at the event time with `event = {"t": ...}` and the outputs reached before it.
     """
+    rtol, atol = time.rtol, time.atol
+    max_steps, max_step, max_order = time.max_steps, time.max_step, time.max_order
     t0, t1 = float(times[0]), float(times[-1])
     if t1 <= t0:
         return LegResult(np.array(y0, dtype=float), t0)

@@ -194,5 +194,5 @@ def test_coupling_inside_declared_band(order):
     lo, up = bandwidth(P)
     i, j = np.nonzero(np.abs(J) > 1e-9)
     assert np.all(i - j <= lo) and np.all(j - i <= up), (np.max(i - j), np.max(j - i), lo)
-    with pytest.raises(NotImplementedError):
+    with pytest.raises(ValueError, match="mobile"):
         jacobian(R, 0.3, y, yp, 3.0)

@@ -1,13 +1,26 @@
-"""Analytic banded Jacobian J = ∂F/∂y + c_j ∂F/∂ẏ of the gap residual (`tegap.gap.residual`).
+"""Analytic Jacobian J = ∂F/∂y + c_j ∂F/∂ẏ of the gap residual (`tegap.gap.residual`), as a plan.
 
-IDA runs with SUNDIALS' banded difference quotients (MODEL.md §6); this analytic form is kept for the
-finite-difference check (tests) and for a custom Newton. It is assembled from the same evaluation
-operators: a pointwise partial ∂f/∂u at the quadrature points becomes Eᵀ diag(w ∂f/∂u) E_u. Partials
-come from `MaterialModel` (stress, d(1/τ)/dθ, θ reaction) and `tegap.model.strain.jacobian`; the
-energy densities' partials (D_el = 2g(σ^eε + σ^e_11ε_d), D_m = βhθ, 2η(1−h)γ̇², sK′θ̇) are written here.
+Every non-constant block of J has the form Lᵀ diag(d) R: a fixed evaluation operator R (unknowns →
+quadrature points), a pointwise partial d = ∂f/∂u from `MaterialModel` / `tegap.model.strain`, and a
+fixed weighted transpose L (points → rows), e.g. the momentum row's ∂σ^e/∂ε block is
+∫ (∂σ^e/∂ε) ψ ∂_yφ = dV_Tᵀ diag(s_e) E. `JacobianPlan` multiplies these products out *once* into
+triplets (row, column, coefficient, point): a Jacobian evaluation is then one gather-multiply of the
+pointwise partials and one `bincount` into LAPACK band storage — no sparse products, no re-assembly.
+
+Row replacements of the residual are part of the plan: Dirichlet rows (v(0), v(L) under rate control,
+prescribed θ) become unit rows; the wall power ∂_tW = Vσ(L) copies the v(L) row of the un-replaced
+Jacobian (times −V), the wall heat flux ∂_tQ = ½A·(θ-row reaction) copies the θ row (times −½A);
+element energy accumulators get −∫_e ∂D/∂u (D_el = 2g(σ^eε + σ^e_11ε_d), D_m = βhθ, the lost heating
+2η(1−h)γ̇², the aging source s K′θ̇, the strain-diffusion power 2D_eKε·a_DGε).
+
+`jacobian(R, t, y, ẏ, c_j)` returns a scipy CSR matrix (checked against finite differences in the
+tests); `tegap.gap.newton` uses `JacobianPlan.band` for IDA's Newton matrix. A mobile ρ₂
+(`tegap.gap.density`) is not covered: IDA then uses its banded difference quotients.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
@@ -16,138 +29,309 @@ from tegap.gap.residual import Residual, point_fields
 from tegap.model import strain
 
 
+def product_triplets(L: sp.spmatrix, Rm: sp.spmatrix):
+    """Triplets of L diag(d) R for any d: (rows, cols, coef, point) with value coef·d[point].
+
+    L is (rows × points), R (points × columns); every pair of a nonzero in column p of L and one in
+    row p of R gives one triplet."""
+    Lc = sp.csc_matrix(L)
+    Lc.sum_duplicates()
+    Rr = sp.csr_matrix(Rm)
+    Rr.sum_duplicates()
+    cl = np.diff(Lc.indptr)
+    cr = np.diff(Rr.indptr)
+    cnt = cl * cr
+    total = int(cnt.sum())
+    point = np.repeat(np.arange(len(cnt)), cnt)
+    start = np.cumsum(cnt) - cnt
+    k = np.arange(total) - np.repeat(start, cnt)
+    crp = np.repeat(cr, cnt)
+    ia = Lc.indptr[point] + k // np.maximum(crp, 1)
+    jb = Rr.indptr[point] + k % np.maximum(crp, 1)
+    return Lc.indices[ia], Rr.indices[jb], Lc.data[ia] * Rr.data[jb], point
+
+
+def _const_triplets(A: sp.spmatrix):
+    c = sp.coo_matrix(A)
+    c.sum_duplicates()
+    return c.row, c.col, c.data
+
+
 def _d(x) -> sp.dia_matrix:
     return sp.diags(np.asarray(x, dtype=float))
 
 
+def _rows_to(S: sp.spmatrix, rows: np.ndarray, n: int) -> sp.csr_matrix:
+    """Re-index the rows of S (k → rows[k]) in an n-row matrix."""
+    c = sp.coo_matrix(S)
+    return sp.csr_matrix((c.data, (rows[c.row], c.col)), shape=(n, S.shape[1]))
+
+
+@dataclass
+class _Group:
+    """Triplets of one pointwise partial `key` (None: constant) in the y or ẏ part."""
+
+    key: str | None
+    part: str  # "y" or "yp"
+    rows: np.ndarray
+    cols: np.ndarray
+    coef: np.ndarray
+    point: np.ndarray | None
+
+
+class JacobianPlan:
+    """The Jacobian of one problem's residual as precomputed triplets (module docstring)."""
+
+    def __init__(self, R: Residual) -> None:
+        P = R.P
+        if P.mobile:
+            raise ValueError("no analytic Jacobian for a mobile ρ₂ (tegap.gap.density)")
+        self.R = R
+        self.P = P
+        q, lay = P.quad, P.layout
+        qn = P.nodal
+        n = lay.n
+        self.n = n
+        Ed = q.Ed
+        hdV, hdVn = 0.5 * q.dV, 0.5 * qn.dV
+        fixed = [R.v0] + ([R.vL] if P.control == "rate" else []) + [i for i, _, _ in R.theta_dir]
+        keep = np.ones(n)
+        keep[fixed] = 0.0
+        self.keep = keep
+        groups: list[_Group] = []
+
+        def prod(key, L, Rm, part="y"):
+            r, c, k, p = product_triplets(L, Rm)
+            groups.append(_Group(key, part, r, c, k, p))
+
+        def const(A, part):
+            r, c, k = _const_triplets(A)
+            groups.append(_Group(None, part, r, c, k, None))
+
+        # ---- the un-replaced Jacobian J0 (momentum, strain, θ rows; mass and stiffness)
+        const(P.ops.K, "y")
+        const(P.ops.M @ _d(keep), "yp")
+        prod("s_e", q.dV_T, q.E)
+        prod("s_th", q.dV_T, q.T)
+        prod("-e_e", q.E_T, q.E)
+        prod("-e_gd", q.E_T, hdV)
+        prod("-e_g", q.E_T, q.T)
+        if Ed is not None:
+            prod("s_d", q.dV_T, Ed)
+            prod("-e_d", q.E_T, Ed)
+            prod("-d_e", q.Ed_T, q.E)
+            prod("-d_d", q.Ed_T, Ed)
+            prod("-d_gd", q.Ed_T, hdV)
+            prod("-d_g", q.Ed_T, q.T)
+        prod("-re_th", qn.T_T, qn.T)
+        prod("-re_gd", qn.T_T, hdVn)
+        n0 = len(groups)
+
+        # ---- element accumulators: −∫_e ∂D/∂u, rows = the accumulator of the element
+        ne = P.mesh.n_elements
+        elem_q = np.repeat(np.arange(ne), q.nq)
+        elem_n = np.repeat(np.arange(ne), qn.nq)
+
+        def S(ps_w, elem, name):
+            Se = sp.csr_matrix((ps_w, (elem, np.arange(len(elem)))), shape=(ne, len(elem)))
+            return _rows_to(Se, lay.acc[name], n)
+
+        Sq = S(q.w, elem_q, "dissipated_elastic")
+        prod("-del_e", Sq, q.E)
+        prod("-del_th", Sq, q.T)
+        if Ed is not None:
+            prod("-del_d", Sq, Ed)
+        prod("-dme_th", S(qn.w, elem_n, "dissipated_meso"), qn.T)
+        if "heating_lost" in lay.acc:
+            Sh = S(qn.w, elem_n, "heating_lost")
+            prod("-hl_th", Sh, qn.T)
+            prod("-hl_gd", Sh, hdVn)
+        if "aging_source" in lay.acc:
+            Sa = S(q.w, elem_q, "aging_source")
+            prod("-ag_e", Sa, q.E)
+            prod("-ag_th", Sa, q.T)
+            prod("-ag_p", Sa, q.T @ _d(keep), part="yp")
+            if Ed is not None:
+                prod("-ag_d", Sa, Ed)
+        if "dissipated_strain_diffusion" in lay.acc:
+            i = R.sd_idx
+            k = len(i)
+            Ssd = _rows_to(
+                sp.csr_matrix((np.ones(k), (np.arange(k), np.arange(k))), shape=(k, k)),
+                lay.acc["dissipated_strain_diffusion"][R.sd_owner],
+                n,
+            )
+            Pi = sp.csr_matrix((np.ones(k), (np.arange(k), i)), shape=(k, n))
+            prod("-sd_a", Ssd, Pi)
+            prod("-sd_y", Ssd, Pi @ P.ops.Adg)
+
+        # ---- row replacements and row copies (module docstring)
+        replaced = np.zeros(n, dtype=bool)
+        replaced[[R.v0] + ([R.vL] if P.control == "rate" else [])] = True
+        for i, _, _ in R.theta_dir:
+            replaced[i] = True
+        gl = lay.glob
+        rows0 = np.concatenate([g.rows for g in groups[:n0]])
+        self._groups = groups
+        self._n0_trip = len(rows0)
+        self._keep_mask = ~replaced[np.concatenate([g.rows for g in groups])]
+        self._sel_vL = np.nonzero(rows0 == R.vL)[0] if P.control == "rate" else None
+        self._sel_th = [(np.nonzero(rows0 == i)[0], gl[name]) for i, _, name in R.theta_dir]
+        units = [R.v0] + ([R.vL] if P.control == "rate" else []) + [i for i, _, _ in R.theta_dir]
+        self._units = np.array(units, dtype=int)
+
+        # assembled triplet order: kept groups, units, work/work_abs copies, flux copies, stress extras
+        allr = np.concatenate([g.rows for g in groups])
+        allc = np.concatenate([g.cols for g in groups])
+        r_parts = [allr[self._keep_mask], self._units]
+        c_parts = [allc[self._keep_mask], self._units]
+        allc0 = allc[: self._n0_trip]
+        if P.control == "rate":
+            s = self._sel_vL
+            r_parts += [np.full(len(s), gl["work"]), np.full(len(s), gl["work_abs"])]
+            c_parts += [allc0[s], allc0[s]]
+        else:
+            r_parts += [np.array([gl["work"], gl["work_abs"]])]
+            c_parts += [np.array([R.vL, R.vL])]
+            if P.wall_mass > 0:
+                r_parts += [np.array([R.vL])]
+                c_parts += [np.array([R.vL])]
+        for s, frow in self._sel_th:
+            r_parts += [np.full(len(s), frow)]
+            c_parts += [allc0[s]]
+        self.rows = np.concatenate(r_parts).astype(np.int64)
+        self.cols = np.concatenate(c_parts).astype(np.int64)
+        d = self.rows - self.cols
+        self.kl = int(max(d.max(), 0))
+        self.ku = int(max(-d.min(), 0))
+        self.ldab = self.kl + self.ku + 1
+        # flat position in an (ldab, n) Fortran band array: ab[ku + i − j, j]
+        self.band_pos = (self.ku + d) + self.cols * self.ldab
+
+    # ------------------------------------------------------------------ evaluation
+    def coefficients(self, t: float, y: np.ndarray, yp: np.ndarray) -> dict[str, np.ndarray]:
+        """The pointwise partials the plan's groups are keyed by."""
+        R, P = self.R, self.P
+        q, m, lay = P.quad, P.model, P.layout
+        qn = P.nodal
+        ypm = R.modified_rates(t, yp)
+        f = point_fields(P, q, P.sq, y)
+        gd, th, e, ed, st, g, dg = (f[k] for k in ("gd", "th", "e", "ed", "st", "g", "dg"))
+        sj = strain.jacobian(e, ed, gd, g, R.corot)
+        gdn, thn = 0.5 * (qn.dV @ y), qn.T @ y
+        _, dre_th, dre_gd = m.theta_local(thn, gdn)
+        c: dict[str, np.ndarray] = {
+            "s_e": st["s_e"],
+            "s_th": st["s_th"],
+            "-e_e": -sj["e_e"],
+            "-e_gd": -sj["e_gd"],
+            "-e_g": -sj["e_g"] * dg,
+            "-re_th": -dre_th,
+            "-re_gd": -dre_gd,
+        }
+        if q.Ed is not None:
+            c.update(
+                {
+                    "s_d": st["s_d"],
+                    "-e_d": -sj["e_d"],
+                    "-d_e": -sj["d_e"],
+                    "-d_d": -sj["d_d"],
+                    "-d_gd": -sj["d_gd"],
+                    "-d_g": -sj["d_g"] * dg,
+                }
+            )
+        sig, sig_d = st["sig"], st["sig_d"]
+        s_e, s_d, sd_d, s_th, sd_th = (st[k] for k in ("s_e", "s_d", "sd_d", "s_th", "sd_th"))
+        c["-del_e"] = -2 * g * (s_e * e + sig + s_d * ed)
+        c["-del_d"] = -2 * g * (s_d * e + sd_d * ed + sig_d)
+        c["-del_th"] = -(2 * dg * (sig * e + sig_d * ed) + 2 * g * (s_th * e + sd_th * ed))
+        T1 = m.material.meso.T1
+        if T1 is None:
+            c["-dme_th"] = np.full_like(thn, -m.beta)
+        else:
+            T1s = T1 * T1
+            c["-dme_th"] = -m.beta * (thn * thn + 2 * thn * T1s) / (thn + T1s) ** 2
+            h = thn / (thn + T1s)
+            dh = T1s / (thn + T1s) ** 2
+            c["-hl_th"] = 2 * m.eta * dh * gdn * gdn
+            c["-hl_gd"] = -4 * m.eta * (1 - h) * gdn
+        if "aging_source" in lay.acc:
+            _, dK = m.modulus(th, P.sq.K)
+            el = m.material.elasticity
+            d2K = -el.alpha / el.T1**2 * dK
+            thdot = q.T @ ypm
+            s = e * e + ed * ed
+            c["-ag_e"] = -2 * e * dK * thdot
+            c["-ag_d"] = -2 * ed * dK * thdot
+            c["-ag_th"] = -s * d2K * thdot
+            c["-ag_p"] = -s * dK
+        if "dissipated_strain_diffusion" in lay.acc:
+            i = R.sd_idx
+            cc = 2.0 * R.D_e * R.sd_K
+            c["-sd_a"] = -cc * (P.ops.Adg @ y)[i]
+            c["-sd_y"] = -cc * y[i]
+        return c
+
+    def values(
+        self, t: float, y: np.ndarray, yp: np.ndarray, sigma_L: float | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """(∂F/∂y values, ∂F/∂ẏ values) on (self.rows, self.cols); J = first + c_j·second.
+
+        `sigma_L`: the wall stress at (t, y, ẏ) if known (only its sign enters, through ∂|W|/∂u);
+        None evaluates the residual once."""
+        R, P = self.R, self.P
+        coef = self.coefficients(t, y, yp)
+        vy, vp = [], []
+        for g in self._groups:
+            val = g.coef if g.key is None else g.coef * coef[g.key][g.point]
+            z = np.zeros_like(val)
+            vy.append(val if g.part == "y" else z)
+            vp.append(val if g.part == "yp" else z)
+        vy = np.concatenate(vy)
+        vp = np.concatenate(vp)
+        out_y = [vy[self._keep_mask], np.ones(len(self._units))]
+        out_p = [vp[self._keep_mask], np.zeros(len(self._units))]
+        drive = float(P.drive.value(t))
+        if P.control == "rate":
+            s = self._sel_vL
+            if sigma_L is None:
+                sigma_L = float(R.evaluate(t, y, yp)[1]["sigma_L"])
+            sgn = np.sign(drive * sigma_L)
+            for fac in (-drive, -sgn * drive):
+                out_y.append(fac * vy[s])
+                out_p.append(fac * vp[s])
+        else:
+            sgn = np.sign(float(y[R.vL]) * drive)
+            out_y.append(np.array([-drive, -sgn * drive]))
+            out_p.append(np.zeros(2))
+            if P.wall_mass > 0:
+                out_y.append(np.zeros(1))
+                out_p.append(np.array([P.wall_mass]))
+        for s, _ in self._sel_th:
+            out_y.append(-R.half_A * vy[s])
+            out_p.append(-R.half_A * vp[s])
+        return np.concatenate(out_y), np.concatenate(out_p)
+
+    def band(self, vals: np.ndarray) -> np.ndarray:
+        """LAPACK band storage (kl + ku + 1, n), Fortran order, ab[ku + i − j, j] = Σ vals at (i, j)."""
+        flat = np.bincount(self.band_pos, vals, minlength=self.ldab * self.n)
+        return flat.reshape(self.n, self.ldab).T
+
+    def matrix(self, t: float, y: np.ndarray, yp: np.ndarray, cj: float) -> sp.csr_matrix:
+        """J as a CSR matrix (duplicates summed)."""
+        vy, vp = self.values(t, y, yp)
+        return sp.csr_matrix((vy + cj * vp, (self.rows, self.cols)), shape=(self.n, self.n))
+
+
 def jacobian(R: Residual, t: float, y: np.ndarray, yp: np.ndarray, cj: float) -> sp.csr_matrix:
     """The Jacobian of R.evaluate at (t, y, ẏ) as a sparse (banded) matrix."""
-    P = R.P
-    if P.mobile:
-        raise NotImplementedError("analytic Jacobian of a mobile ρ₂: see tegap.gap.density")
-    q, m, lay = P.quad, P.model, P.layout
-    n = lay.n
-    ypm = R.modified_rates(t, yp)
-    f = point_fields(P, q, P.sq, y)
-    gd, th, e, ed, st, g, dg = (f[k] for k in ("gd", "th", "e", "ed", "st", "g", "dg"))
-    Ed = q.Ed if q.Ed is not None else sp.csr_matrix((len(gd), n))
-    hdV = 0.5 * q.dV
-    sj = strain.jacobian(e, ed, gd, g, R.corot)
-    qn = P.nodal
-    gdn, thn = 0.5 * (qn.dV @ y), qn.T @ y
-    hdVn = 0.5 * qn.dV
-    _, dre_th, dre_gd = m.theta_local(thn, gdn)
-
-    # columns of ẏ that the residual overrides (Dirichlet rows take their rate from the drive)
-    fixed = [R.v0] + ([R.vL] if P.control == "rate" else []) + [i for i, _, _ in R.theta_dir]
-    keep = np.ones(n)
-    keep[fixed] = 0.0
-    Mcol = P.ops.M @ _d(keep)
-
-    J0 = cj * Mcol + P.ops.K
-    J0 = J0 + q.dV_T @ (_d(st["s_e"]) @ q.E + _d(st["s_d"]) @ Ed + _d(st["s_th"]) @ q.T)
-    J0 = J0 - q.E_T @ (
-        _d(sj["e_e"]) @ q.E + _d(sj["e_d"]) @ Ed + _d(sj["e_gd"]) @ hdV + _d(sj["e_g"] * dg) @ q.T
-    )
-    if R.corot:
-        J0 = J0 - q.Ed_T @ (
-            _d(sj["d_e"]) @ q.E
-            + _d(sj["d_d"]) @ Ed
-            + _d(sj["d_gd"]) @ hdV
-            + _d(sj["d_g"] * dg) @ q.T
-        )
-    J0 = (J0 - qn.T_T @ (_d(dre_th) @ qn.T + _d(dre_gd) @ hdVn)).tocsr()
-
-    rows: dict[int, sp.csr_matrix] = {}
-
-    def unit(i: int, val: float = 1.0) -> sp.csr_matrix:
-        return sp.csr_matrix(([val], ([0], [i])), shape=(1, n))
-
-    rows[R.v0] = unit(R.v0)
-    row_L = J0[R.vL]
-    drive = float(P.drive.value(t))
-    if P.control == "rate":
-        rows[R.vL] = unit(R.vL)
-        dpower = drive * row_L
-        power = drive * float(R.evaluate(t, y, yp)[1]["sigma_L"])
-    else:
-        rows[R.vL] = row_L + unit(R.vL, cj * P.wall_mass)
-        dpower = unit(R.vL, drive)
-        power = float(y[R.vL]) * drive
-    flux_rows = {}
-    for i, _, name in R.theta_dir:
-        flux_rows[name] = R.half_A * J0[i]
-        rows[i] = unit(i)
-
-    # element-sum operator: (ne × points) with the quadrature weights
-    ne, nq = q.ne, q.nq
-    S = sp.csr_matrix(
-        (q.w, (np.repeat(np.arange(ne), nq), np.arange(ne * nq))), shape=(ne, ne * nq)
-    )
-    nqn = qn.nq
-    Sn = sp.csr_matrix(
-        (qn.w, (np.repeat(np.arange(ne), nqn), np.arange(ne * nqn))), shape=(ne, ne * nqn)
-    )
-    sig, sig_d = st["sig"], st["sig_d"]
-    s_e, s_d, sd_d, s_th, sd_th = st["s_e"], st["s_d"], st["sd_d"], st["s_th"], st["sd_th"]
-    acc_blocks: dict[str, sp.csr_matrix] = {}
-    acc_blocks["dissipated_elastic"] = S @ (
-        _d(2 * g * (s_e * e + sig + s_d * ed)) @ q.E
-        + _d(2 * g * (s_d * e + sd_d * ed + sig_d)) @ Ed
-        + _d(2 * dg * (sig * e + sig_d * ed) + 2 * g * (s_th * e + sd_th * ed)) @ q.T
-    )
-    T1 = m.material.meso.T1
-    if T1 is None:
-        dhth = np.ones_like(thn)
-    else:
-        dhth = (thn * thn + 2 * thn * T1 * T1) / (thn + T1 * T1) ** 2
-    acc_blocks["dissipated_meso"] = Sn @ (_d(m.beta * dhth) @ qn.T)
-    if "heating_lost" in lay.acc:
-        h = thn / (thn + T1 * T1)
-        dh = T1 * T1 / (thn + T1 * T1) ** 2
-        acc_blocks["heating_lost"] = Sn @ (
-            _d(-2 * m.eta * dh * gdn * gdn) @ qn.T + _d(4 * m.eta * (1 - h) * gdn) @ hdVn
-        )
-    if "aging_source" in lay.acc:
-        _, dK = m.modulus(th, P.sq.K)
-        el = m.material.elasticity
-        d2K = -el.alpha / el.T1**2 * dK
-        thdot = q.T @ ypm
-        s = e * e + ed * ed
-        acc_blocks["aging_source"] = S @ (
-            _d(2 * e * dK * thdot) @ q.E
-            + _d(2 * ed * dK * thdot) @ Ed
-            + _d(s * d2K * thdot) @ q.T
-            + cj * (_d(s * dK) @ q.T @ _d(keep))
-        )
-    if "dissipated_strain_diffusion" in lay.acc:
-        i = R.sd_idx
-        ae = P.ops.Adg @ y
-        c = 2.0 * R.D_e * R.sd_K
-        sel = sp.csr_matrix(
-            (np.ones(len(i)), (R.sd_owner, np.arange(len(i)))), shape=(P.mesh.n_elements, len(i))
-        )
-        Pi = sp.csr_matrix((np.ones(len(i)), (np.arange(len(i)), i)), shape=(len(i), n))
-        acc_blocks["dissipated_strain_diffusion"] = sel @ (
-            _d(c * ae[i]) @ Pi + _d(c * y[i]) @ (Pi @ P.ops.Adg)
-        )
-
-    J = J0.tolil()
-    for i, row in rows.items():
-        J[i] = row
-    for name, idx in lay.acc.items():
-        block = (-acc_blocks[name]).tolil()
-        for k, r in enumerate(idx):
-            J[r] = block[k]
-            J[r, r] = J[r, r] + cj
-    gl = lay.glob
-    J[gl["work"]] = -dpower + unit(gl["work"], cj)
-    J[gl["work_abs"]] = -np.sign(power) * dpower + unit(gl["work_abs"], cj)
-    for name in ("flux_lower", "flux_upper"):
-        base = unit(gl[name], cj)
-        J[gl[name]] = base - flux_rows[name] if name in flux_rows else base
-    J[gl["E0"]] = unit(gl["E0"], cj)
-    return J.tocsr()
+    if R.P.mobile:
+        raise ValueError("no analytic Jacobian for a mobile ρ₂: IDA uses difference quotients")
+    plan = getattr(R, "_jacobian_plan", None)
+    if plan is None:
+        plan = JacobianPlan(R)
+        R._jacobian_plan = plan
+    return plan.matrix(t, y, yp, cj)
 
 
 def half_bandwidths(J: sp.spmatrix) -> tuple[int, int]:

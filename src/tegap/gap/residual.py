@@ -72,7 +72,8 @@ class Residual:
             Kel = P.model.K * P.quad.per_element(P.sq.K) / P.mesh.h
             self.sd_idx, self.sd_owner, self.sd_K = idx, owner, Kel[owner]
         self.q_dir = [P.dens.q0, P.dens.qL] if P.mobile else []
-        self.last: dict = {}
+        self.last: dict = {}  # wall diagnostics of the latest evaluation (sigma_L)
+        self.calls = 0  # residual evaluations requested by IDA (one per Newton iteration)
 
     # ------------------------------------------------------------------ pieces
     def modified_rates(self, t: float, yp: np.ndarray) -> np.ndarray:
@@ -161,6 +162,7 @@ class Residual:
         r[gl["flux_lower"]] = yp[gl["flux_lower"]] - fluxes["flux_lower"]
         r[gl["flux_upper"]] = yp[gl["flux_upper"]] - fluxes["flux_upper"]
         r[gl["E0"]] = yp[gl["E0"]]
+        self.last["sigma_L"] = sigma_L
         return r, {"sigma_L": sigma_L, "power": power, "drive": drive, **fluxes}
 
     def strain_diffusion_power(self, y: np.ndarray) -> np.ndarray:
@@ -177,6 +179,7 @@ class Residual:
     def __call__(self, t: float, y: np.ndarray, yp: np.ndarray, res: np.ndarray) -> None:
         r, _ = self.evaluate(t, y, yp)
         res[:] = r
+        self.calls += 1
 
     # ------------------------------------------------------------------ energy
     def energies(self, y: np.ndarray) -> dict:

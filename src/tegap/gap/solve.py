@@ -96,6 +96,7 @@ def run_problem(
         "steps": out.steps,
         "rhs_evals": out.nfev,
         "jac_evals": out.njev,
+        **out.newton,
         "wall_time_s": out.wall_time,
     }
     extra = {

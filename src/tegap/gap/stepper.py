@@ -1,8 +1,10 @@
 """Time stepping with SUNDIALS IDA (scikit-sundae), leg by leg between drive breakpoints.
 
-IDA solves F(t, y, ẏ) = 0 (`tegap.gap.residual`) with the banded direct solver and SUNDIALS' own banded
-difference-quotient Jacobian (`linsolver='band'`, `jacfn=None`: MODEL.md §6 — a Python jacfn would be
-handed a dense N × N array). Consistent initial values come from IDACalcIC (`calc_initcond='yp0'`:
+IDA solves F(t, y, ẏ) = 0 (`tegap.gap.residual`). Its Newton systems are solved with the analytic
+Jacobian in LAPACK band storage (`tegap.gap.newton`: one `dgbtrf` per Jacobian, entered through IDA's
+GMRES as an exact preconditioner, since scikit-sundae would hand a banded `jacfn` a dense N × N
+array). A mobile ρ₂ has no analytic Jacobian: IDA's banded direct solver with its own difference
+quotients then (`linsolver='band'`, MODEL.md §6). Consistent initial values come from IDACalcIC (`calc_initcond='yp0'`:
 algebraic y and differential ẏ). Output times are reached by IDA's interpolation (`tstop` = leg end,
 never by shortening steps); every leg restarts the integrator at a drive jump.
 
@@ -22,6 +24,7 @@ from sksundae.ida import IDA
 
 from tegap.errors import RunFailure
 from tegap.gap import density
+from tegap.gap.newton import BandNewton
 from tegap.gap.problem import GapProblem
 from tegap.gap.residual import FieldError, Residual, point_fields
 from tegap.model import elasticity
@@ -85,6 +88,7 @@ class Outcome:
     steps: int = 0
     nfev: int = 0
     njev: int = 0
+    newton: dict = field(default_factory=dict)
     wall_time: float = 0.0
     events: list = field(default_factory=list)
     static_yield: dict | None = None
@@ -137,7 +141,13 @@ class Stepper:
         tm = P.case.time
         self.rtol = tm.rtol
         self.atol = tm.atol
-        self.band = bandwidth(P)
+        self.newton = None if P.mobile else BandNewton(R)
+        if self.newton is None:
+            self.band = bandwidth(P)
+            linear = {"linsolver": "band", "lband": self.band[0], "uband": self.band[1]}
+        else:
+            self.band = self.newton.band
+            linear = self.newton.ida_options()
         self.quartic = P.model.quartic_K2 is not None
         self._t_seen = -np.inf
         self.steps = 0
@@ -148,9 +158,7 @@ class Stepper:
             R,
             rtol=tm.rtol,
             atol=atol_vector(P),
-            linsolver="band",
-            lband=self.band[0],
-            uband=self.band[1],
+            **linear,
             algebraic_idx=P.algebraic,
             calc_initcond="yp0",
             calc_init_dt=1e-6 * max(tm.t_end, 1e-300),
@@ -305,9 +313,7 @@ class Stepper:
                         out.t, out.y, out.yp = te, y, yp
                         nfev += res.nfev
                         njev += res.njev
-                        out.nfev, out.njev, out.steps = nfev, njev, self.steps
-                        out.wall_time = _time.perf_counter() - t0_wall
-                        return out
+                        return self._finish(out, nfev, njev, t0_wall)
                 self._check_theta(float(res.t), y)
                 last = t_target == t_end_leg and k == len(legs) - 1
                 if (t_target != t_end_leg or last) and is_out(float(t_target)):
@@ -316,6 +322,23 @@ class Stepper:
             njev += res.njev
             out.t = t_end_leg
         out.y, out.yp = y, yp
-        out.nfev, out.njev, out.steps = nfev, njev, self.steps
+        return self._finish(out, nfev, njev, t0_wall)
+
+    def _finish(self, out: Outcome, nfev: int, njev: int, t0_wall: float) -> Outcome:
+        """Counters and wall time into the outcome. With the analytic Newton (`tegap.gap.newton`)
+        `njev` is its Jacobian count (IDA's own counts only difference-quotient Jacobians)."""
+        out.nfev, out.steps = nfev, self.steps
+        out.njev = njev
+        out.newton = {"residual_calls": self.R.calls}
+        if self.newton is not None:
+            st = self.newton.stats
+            out.njev = st.jac_evals
+            out.newton.update(
+                {
+                    "factorizations": st.factorizations,
+                    "linear_iters": st.psolves,
+                    "jtimes": st.jtimes,
+                }
+            )
         out.wall_time = _time.perf_counter() - t0_wall
         return out

@@ -75,11 +75,7 @@ class Run:
 def run_tegap(problem: str, N: int, order: int, rtol: float) -> Run:
     """tegap.gap.solve on the benchmark case; probe from Final.final and the last frame."""
     gap = importlib.import_module("tegap.gap")
-    from tegap.gap.stepper import bandwidth
-
     case = bench_case(problem, N, order, rtol=rtol, atol=rtol * ATOL_FACTOR)
-    P = gap.build_problem(case)
-    ml, mu = bandwidth(P)
     rec = Recorder()
     t0 = time.perf_counter()
     fin = gap.solve(case, rec)
@@ -90,17 +86,23 @@ def run_tegap(problem: str, N: int, order: int, rtol: float) -> Run:
         "wall_stress": float(fin.final["wall_stress"]),
         "T_m_wall": float(rec.frames[-1].point_data["T_m"][-1]),
     }
-    newton = int(st.get("newton_iters", nfev))
+    mesh = fin.extra["mesh"]
+    ml, mu = int(mesh["lband"]), int(mesh["uband"])
+    analytic = "factorizations" in st  # tegap.gap.newton: analytic Jacobian, no DQ residuals
+    newton = int(st.get("residual_calls", nfev))
     return Run(
         probe=probe,
         wall_time_s=wall,
         steps=int(st.get("steps", 0)),
         newton=newton,
-        res_evals=nfev + njev * (ml + mu + 1),
+        res_evals=nfev if analytic else nfev + njev * (ml + mu + 1),
         jac_evals=njev,
-        n_dof=int(P.layout.n),
+        n_dof=int(mesh["unknowns"]),
         band=(ml, mu),
-        extra={"newton_exposed": "newton_iters" in st},
+        extra={
+            "analytic_jacobian": analytic,
+            **{k: st[k] for k in ("factorizations", "linear_iters", "jtimes") if k in st},
+        },
     )
 
 

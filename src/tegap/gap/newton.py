@@ -24,6 +24,7 @@ import logging
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.sparse as sp
 from scipy.linalg.blas import dgbmv
 from scipy.linalg.lapack import dgbtrf, dgbtrs
 from sksundae.ida import IDAJacTimes, IDAPrecond
@@ -45,37 +46,91 @@ class NewtonStats:
 
 
 class BandNewton:
-    """Exact banded preconditioner + analytic Jacobian-vector product for IDA's GMRES."""
+    """Exact banded preconditioner + analytic Jacobian-vector product for IDA's GMRES.
+
+    The energy accumulators (element dissipation integrals, wall work and heat) are outputs: no other
+    row reads them, so in the order (coupled x, accumulators a) the Newton matrix is block lower
+    triangular, J = [[A, 0], [C, c_j I]]. Only A (v, θ, ε, ε_d: 3/5 of the P1 unknowns, half the
+    bandwidth) is factored; the accumulators follow by substitution, z_a = (r_a − C z_x)/c_j.
+    """
 
     def __init__(self, R: Residual) -> None:
         self.R = R
-        self.plan = JacobianPlan(R)
-        p = self.plan
-        self.n, self.kl, self.ku = p.n, p.kl, p.ku
-        self.By = np.zeros((p.ldab, p.n), order="F")
-        self.Bp = np.zeros((p.ldab, p.n), order="F")
-        self.ab = np.zeros((2 * p.kl + p.ku + 1, p.n), order="F")
+        self.plan = p = JacobianPlan(R)
+        n = p.n
+        lay = R.P.layout
+        is_acc = np.zeros(n, dtype=bool)
+        for idx in lay.acc.values():
+            is_acc[idx] = True
+        is_acc[list(lay.glob.values())] = True
+        self.cidx = np.nonzero(~is_acc)[0]
+        self.aidx = np.nonzero(is_acc)[0]
+        red = np.full(n, -1, dtype=np.int64)
+        red[self.cidx] = np.arange(len(self.cidx))
+        red[self.aidx] = np.arange(len(self.aidx))
+        rows, cols = p.rows, p.cols
+        ra, ca = is_acc[rows], is_acc[cols]
+        if np.any(~ra & ca):
+            raise AssertionError("a coupled row reads an energy accumulator")
+        self.selA = np.nonzero(~ra & ~ca)[0]
+        self.selC = np.nonzero(ra & ~ca)[0]
+        # the accumulator-accumulator block is c_j I (their ẏ); checked once in `setup`
+        self.selD = np.nonzero(ra & ca)[0]
+        rA, cA = red[rows[self.selA]], red[cols[self.selA]]
+        d = rA - cA
+        self.nc = nc = len(self.cidx)
+        self.kl = int(max(d.max(), 0))
+        self.ku = int(max(-d.min(), 0))
+        self.ldab = self.kl + self.ku + 1
+        self.posA = (self.ku + d) + cA * self.ldab
+        # C in CSR with duplicates summed through a fixed position map
+        rC, cC = red[rows[self.selC]], red[cols[self.selC]]
+        key = rC * nc + cC
+        uniq, self.posC = np.unique(key, return_inverse=True)
+        self.C_indices = (uniq % nc).astype(np.int32)
+        self.C_indptr = np.searchsorted(uniq // nc, np.arange(len(self.aidx) + 1)).astype(np.int32)
+        self.nCu = len(uniq)
+        self.By = np.zeros((self.ldab, nc), order="F")
+        self.Bp = np.zeros((self.ldab, nc), order="F")
+        self.ab = np.zeros((2 * self.kl + self.ku + 1, nc), order="F")
+        self.Cy = self.Cp = None
         self.lu = None
         self.piv = None
         self.stats = NewtonStats()
 
     @property
     def band(self) -> tuple[int, int]:
-        """(lower, upper) half-bandwidth of the Newton matrix."""
+        """(lower, upper) half-bandwidth of the factored block A."""
         return self.kl, self.ku
+
+    def _band(self, vals: np.ndarray) -> np.ndarray:
+        flat = np.bincount(self.posA, vals, minlength=self.ldab * self.nc)
+        return flat.reshape(self.nc, self.ldab).T
+
+    def _csr(self, vals: np.ndarray) -> sp.csr_matrix:
+        data = np.bincount(self.posC, vals, minlength=self.nCu)
+        shape = (len(self.aidx), self.nc)
+        return sp.csr_matrix((data, self.C_indices, self.C_indptr), shape=shape)
 
     # --------------------------------------------------------------- IDA callbacks
     def setup(self, t, y, yp, res, cj) -> None:
-        """Evaluate ∂F/∂y, ∂F/∂ẏ at (t, y, ẏ) and factor J = ∂F/∂y + c_j ∂F/∂ẏ (dgbtrf)."""
+        """Evaluate ∂F/∂y, ∂F/∂ẏ at (t, y, ẏ) and factor A = ∂F/∂y + c_j ∂F/∂ẏ (dgbtrf)."""
         p = self.plan
         vy, vp = p.values(t, y, yp, sigma_L=self.R.last.get("sigma_L"))
-        self.By[:] = p.band(vy)
-        self.Bp[:] = p.band(vp)
+        if self.stats.jac_evals == 0:  # the structure the substitution relies on
+            dy, dp = vy[self.selD], vp[self.selD]
+            diag = p.rows[self.selD] == p.cols[self.selD]
+            if np.any(dy != 0) or np.any(dp[~diag] != 0) or np.any(dp[diag] != 1):
+                raise AssertionError("the accumulator block of J is not c_j I")
+        self.By[:] = self._band(vy[self.selA])
+        self.Bp[:] = self._band(vp[self.selA])
+        self.Cy = self._csr(vy[self.selC])
+        self.Cp = self._csr(vp[self.selC])
         self.stats.jac_evals += 1
         self.factor(cj)
 
     def factor(self, cj: float) -> None:
-        """LU of the stored Jacobian at c_j."""
+        """LU of the stored coupled block at c_j."""
         kl = self.kl
         ab = self.ab
         ab[:kl] = 0.0
@@ -87,20 +142,23 @@ class BandNewton:
         # info > 0: exactly singular U (a zero pivot); the solve then returns inf/nan and IDA
         # reports a linear-solver failure, which the stepper turns into a located RunFailure
         self.lu, self.piv = lu, piv
-        self.cj = cj
         self.stats.factorizations += 1
 
     def solve(self, t, y, yp, res, rv, zv, cj, delta) -> None:
-        """z = J⁻¹ r with the stored factorisation (dgbtrs)."""
-        x, info = dgbtrs(self.lu, self.kl, self.ku, rv, self.piv)
-        zv[:] = x
+        """z = J⁻¹ r: dgbtrs on the coupled block, substitution for the accumulators."""
+        zx, info = dgbtrs(self.lu, self.kl, self.ku, rv[self.cidx], self.piv)
+        zv[self.cidx] = zx
+        ra = rv[self.aidx] - self.Cy @ zx - cj * (self.Cp @ zx)
+        zv[self.aidx] = ra / cj
         self.stats.psolves += 1
 
     def jtimes(self, t, y, yp, res, v, Jv, cj) -> None:
-        """J v = (∂F/∂y) v + c_j (∂F/∂ẏ) v from the stored bands."""
-        n, kl, ku = self.n, self.kl, self.ku
-        out = dgbmv(n, n, kl, ku, 1.0, self.By, v)
-        Jv[:] = dgbmv(n, n, kl, ku, cj, self.Bp, v, beta=1.0, y=out, overwrite_y=1)
+        """J v = (∂F/∂y) v + c_j (∂F/∂ẏ) v from the stored blocks."""
+        nc, kl, ku = self.nc, self.kl, self.ku
+        vx = v[self.cidx]
+        out = dgbmv(nc, nc, kl, ku, 1.0, self.By, vx)
+        Jv[self.cidx] = dgbmv(nc, nc, kl, ku, cj, self.Bp, vx, beta=1.0, y=out, overwrite_y=1)
+        Jv[self.aidx] = self.Cy @ vx + cj * (self.Cp @ vx + v[self.aidx])
         self.stats.jtimes += 1
 
     def ida_options(self) -> dict:

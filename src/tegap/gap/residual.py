@@ -21,6 +21,7 @@ E_ρ = ∫w₀ + ½k_ρ(∂ρ₂)² to the energy and ∫M(∂_yμ₂)² to the 
 from __future__ import annotations
 
 import numpy as np
+import scipy.sparse as sp
 
 from tegap.gap import density
 from tegap.gap.problem import GapProblem
@@ -72,6 +73,16 @@ class Residual:
             Kel = P.model.K * P.quad.per_element(P.sq.K) / P.mesh.h
             self.sd_idx, self.sd_owner, self.sd_K = idx, owner, Kel[owner]
         self.q_dir = [P.dens.q0, P.dens.qL] if P.mobile else []
+        # stacked operators: one mat-vec to the points, one back to the rows (docs: module docstring)
+        q, qn = P.quad, P.nodal
+        self._nodal_is_quad = qn is q
+        self._npt = q.ne * q.nq
+        fwd = [q.dV, q.T, q.E] + ([q.Ed] if q.Ed is not None else [])
+        if not self._nodal_is_quad:
+            fwd += [qn.dV, qn.T]
+        self._fwd = sp.vstack(fwd).tocsr()
+        bwd = [P.ops.M, P.ops.K, q.dV_T, -q.E_T] + ([-q.Ed_T] if self.corot else [])
+        self._bwd = sp.hstack(bwd + [-qn.T_T]).tocsr()
         self.last: dict = {}  # wall diagnostics of the latest evaluation (sigma_L)
         self.calls = 0  # residual evaluations requested by IDA (one per Newton iteration)
 
@@ -88,6 +99,33 @@ class Residual:
             ypm[i] = 0.0
         return ypm
 
+    def fields(self, y: np.ndarray, sq) -> tuple[dict, np.ndarray, np.ndarray]:
+        """`point_fields` at the main quadrature by one stacked mat-vec, plus γ̇ and θ at the nodal
+        points (the same arrays for P1, whose nodal set is the quadrature)."""
+        P = self.P
+        u = self._fwd @ y
+        npt = self._npt
+        gd = 0.5 * u[:npt]
+        th = u[npt : 2 * npt]
+        e = u[2 * npt : 3 * npt]
+        k = 3
+        if P.quad.Ed is not None:
+            ed = u[3 * npt : 4 * npt]
+            k = 4
+        else:
+            ed = np.zeros_like(e)
+        if self._nodal_is_quad:
+            gdn, thn = gd, th
+        else:
+            nn = P.nodal.ne * P.nodal.nq
+            o = k * npt
+            gdn = 0.5 * u[o : o + nn]
+            thn = u[o + nn : o + 2 * nn]
+        st = P.model.stress(e, ed, th, sq.K)
+        g, dg = P.model.inv_tau(th, sq.lam)
+        f = {"gd": gd, "th": th, "e": e, "ed": ed, "st": st, "g": g, "dg": dg}
+        return f, gdn, thn
+
     def evaluate(self, t: float, y: np.ndarray, yp: np.ndarray) -> tuple[np.ndarray, dict]:
         """The residual and the wall diagnostics (σ(L), power in, wall heat fluxes)."""
         P = self.P
@@ -96,29 +134,25 @@ class Residual:
             raise FieldError(int(np.argmin(np.isfinite(y))), t)
         ypm = self.modified_rates(t, yp)
         sq = P.scales(q, y)
-        f = point_fields(P, q, sq, y)
+        f, gdn, thn = self.fields(y, sq)
         gd, th, e, ed, st, g = f["gd"], f["th"], f["e"], f["ed"], f["st"], f["g"]
         re, rd = strain.rates(e, ed, gd, g, self.corot)
         qn = P.nodal  # θ mass/reaction quadrature (Gauss for P1, lumped Gauss–Lobatto for P2)
-        gdn = 0.5 * (qn.dV @ y)
-        thn = qn.T @ y
         reac, _, _ = m.theta_local(thn, gdn)
-        r = P.ops.M @ ypm + P.ops.K @ y + q.dV_T @ st["sig"]
+        s = None
         if P.sources is not None:
             s = P.sources(t, q.y)
             re = re + s.get("eps", 0.0)
             rd = rd + s.get("eps_d", 0.0)
             if "theta" in s:
                 reac = reac + P.sources(t, qn.y)["theta"]
-            if "v" in s:
-                r -= q.V_T @ s["v"]
-        r -= q.E_T @ re
-        if self.corot:
-            r -= q.Ed_T @ rd
-        r -= qn.T_T @ reac
+        parts = [ypm, y, st["sig"], re] + ([rd] if self.corot else []) + [reac]
+        r = self._bwd @ np.concatenate(parts)
+        if s is not None and "v" in s:
+            r -= q.V_T @ s["v"]
         mu2 = None
         if P.mobile:
-            mu2 = density.residual_rows(P, r, y, f, s.get("Q") if P.sources is not None else None)
+            mu2 = density.residual_rows(P, r, y, f, s.get("Q") if s is not None else None)
 
         # walls
         sigma_L = float(r[self.vL])
@@ -136,12 +170,12 @@ class Residual:
             r[i] = y[i] - val
 
         # energy accumulators
-        diss = m.dissipation(e, ed, th, gd, sq.K, sq.lam)
+        diss = m.dissipation(e, ed, th, gd, sq.K, sq.lam, stress=st, g=g)
         acc = lay.acc
         r[acc["dissipated_elastic"]] = yp[acc["dissipated_elastic"]] - q.per_element(
             diss["elastic"]
         )
-        dn = m.dissipation(qn.E @ y, qn.Ed @ y if qn.Ed is not None else 0.0, thn, gdn)
+        dn = diss if self._nodal_is_quad else m.meso_dissipation(thn, gdn)
         r[acc["dissipated_meso"]] = yp[acc["dissipated_meso"]] - qn.per_element(dn["meso"])
         if "heating_lost" in acc:
             r[acc["heating_lost"]] = yp[acc["heating_lost"]] - qn.per_element(dn["heating_lost"])

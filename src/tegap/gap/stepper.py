@@ -180,13 +180,13 @@ class Stepper:
             if t > self._t_seen:
                 self._t_seen = t
                 self.steps += 1
-            sq = P.scales(P.quad, y)
-            f = point_fields(P, P.quad, sq, y)
-            gde = P.quad.per_element(f["gd"]) / P.mesh.h
+            gde = P.quad.per_element(0.5 * (P.quad.dV @ y)) / P.mesh.h
             top = np.max(gde * gde)
             out[0] = gde[0] ** 2 - 0.25 * top
             out[1] = gde[-1] ** 2 - 0.25 * top
             if self.quartic:
+                sq = P.scales(P.quad, y)
+                f = point_fields(P, P.quad, sq, y)
                 mat = P.model
                 K1 = mat.K * sq.K
                 out[2] = float(np.min(elasticity.yield_margin(f["e"], f["ed"], K1, mat.quartic_K2)))

@@ -113,14 +113,25 @@ class MaterialModel:
     def meso_energy(self, theta) -> np.ndarray:
         return 0.5 * self.capacity * np.asarray(theta, dtype=float)
 
-    def dissipation(self, eps, eps_d, theta, gamma_dot, K_scale=1.0, lam_scale=1.0) -> dict:
-        """Local dissipation and non-compliant terms (see module docstring); all ≥ 0 but S_K."""
-        st = self.stress(eps, eps_d, theta, K_scale)
-        g, _ = self.inv_tau(theta, lam_scale)
+    def dissipation(
+        self, eps, eps_d, theta, gamma_dot, K_scale=1.0, lam_scale=1.0, *, stress=None, g=None
+    ) -> dict:
+        """Local dissipation and non-compliant terms (see module docstring); all ≥ 0 but S_K.
+
+        `stress` (the dict of `stress`) and `g` = 1/τ may be passed when already evaluated at the
+        same point (the gap residual); they are recomputed otherwise."""
+        st = self.stress(eps, eps_d, theta, K_scale) if stress is None else stress
+        if g is None:
+            g, _ = self.inv_tau(theta, lam_scale)
+        out = {"elastic": 2.0 * g * (st["sig"] * eps + st["sig_d"] * eps_d)}
+        out.update(self.meso_dissipation(theta, gamma_dot))
+        return out
+
+    def meso_dissipation(self, theta, gamma_dot) -> dict:
+        """The θ-only terms of `dissipation`: meso βhθ, viscous 2ηγ̇², lost heating 2η(1−h)γ̇²."""
         h = meso.heating_weight(theta, self.material.meso.T1)
         gd2 = np.square(gamma_dot)
         return {
-            "elastic": 2.0 * g * (st["sig"] * eps + st["sig_d"] * eps_d),
             "meso": self.beta * h * np.asarray(theta, dtype=float),
             "viscous": 2.0 * self.eta * gd2,
             "heating_lost": 2.0 * self.eta * (1.0 - h) * gd2,

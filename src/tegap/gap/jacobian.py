@@ -77,6 +77,7 @@ class _Group:
     cols: np.ndarray
     coef: np.ndarray
     point: np.ndarray | None
+    npoints: int  # length of the pointwise partial (0: constant)
 
 
 class JacobianPlan:
@@ -102,11 +103,11 @@ class JacobianPlan:
 
         def prod(key, L, Rm, part="y"):
             r, c, k, p = product_triplets(L, Rm)
-            groups.append(_Group(key, part, r, c, k, p))
+            groups.append(_Group(key, part, r, c, k, p, Rm.shape[0]))
 
         def const(A, part):
             r, c, k = _const_triplets(A)
-            groups.append(_Group(None, part, r, c, k, None))
+            groups.append(_Group(None, part, r, c, k, None, 0))
 
         # ---- the un-replaced Jacobian J0 (momentum, strain, θ rows; mass and stiffness)
         const(P.ops.K, "y")
@@ -165,48 +166,92 @@ class JacobianPlan:
             prod("-sd_a", Ssd, Pi)
             prod("-sd_y", Ssd, Pi @ P.ops.Adg)
 
-        # ---- row replacements and row copies (module docstring)
-        replaced = np.zeros(n, dtype=bool)
-        replaced[[R.v0] + ([R.vL] if P.control == "rate" else [])] = True
-        for i, _, _ in R.theta_dir:
-            replaced[i] = True
-        gl = lay.glob
-        rows0 = np.concatenate([g.rows for g in groups[:n0]])
-        self._groups = groups
-        self._n0_trip = len(rows0)
-        self._keep_mask = ~replaced[np.concatenate([g.rows for g in groups])]
-        self._sel_vL = np.nonzero(rows0 == R.vL)[0] if P.control == "rate" else None
-        self._sel_th = [(np.nonzero(rows0 == i)[0], gl[name]) for i, _, name in R.theta_dir]
-        units = [R.v0] + ([R.vL] if P.control == "rate" else []) + [i for i, _, _ in R.theta_dir]
-        self._units = np.array(units, dtype=int)
+        # ---- one coefficient vector d = [1, partials in key order, runtime copies]; every triplet is
+        # coef·d[index], so J's values are two sparse mat-vecs G_y d, G_ẏ d (duplicates pre-summed)
+        keys: list[str] = []
+        offset: dict[str, int] = {}
+        D = 1
+        for g in groups:
+            if g.key is not None and g.key not in offset:
+                offset[g.key] = D
+                keys.append(g.key)
+                D += g.npoints
+        self._keys, self._offset, self._nbase = keys, offset, D
+        self._npoints = {g.key: g.npoints for g in groups if g.key is not None}
+        didx = [
+            np.zeros(len(g.rows), dtype=np.int64) if g.key is None else offset[g.key] + g.point
+            for g in groups
+        ]
+        part = [np.full(len(g.rows), g.part == "yp") for g in groups]
+        rows = np.concatenate([g.rows for g in groups]).astype(np.int64)
+        cols = np.concatenate([g.cols for g in groups]).astype(np.int64)
+        coef = np.concatenate([g.coef for g in groups])
+        didx = np.concatenate(didx)
+        is_p = np.concatenate(part)
+        n_j0 = sum(len(g.rows) for g in groups[:n0])
 
-        # assembled triplet order: kept groups, units, work/work_abs copies, flux copies, stress extras
-        allr = np.concatenate([g.rows for g in groups])
-        allc = np.concatenate([g.cols for g in groups])
-        r_parts = [allr[self._keep_mask], self._units]
-        c_parts = [allc[self._keep_mask], self._units]
-        allc0 = allc[: self._n0_trip]
+        # ---- row replacements (Dirichlet rows → unit rows) and row copies (wall work and heat)
+        replaced = np.zeros(n, dtype=bool)
+        units = [R.v0] + ([R.vL] if P.control == "rate" else []) + [i for i, _, _ in R.theta_dir]
+        replaced[units] = True
+        gl = lay.glob
+        in_j0 = np.arange(len(rows)) < n_j0
+        copies = []  # (triplet indices into the J0 part, target row, name of the runtime factor)
         if P.control == "rate":
-            s = self._sel_vL
-            r_parts += [np.full(len(s), gl["work"]), np.full(len(s), gl["work_abs"])]
-            c_parts += [allc0[s], allc0[s]]
-        else:
-            r_parts += [np.array([gl["work"], gl["work_abs"]])]
-            c_parts += [np.array([R.vL, R.vL])]
-            if P.wall_mass > 0:
-                r_parts += [np.array([R.vL])]
-                c_parts += [np.array([R.vL])]
-        for s, frow in self._sel_th:
-            r_parts += [np.full(len(s), frow)]
-            c_parts += [allc0[s]]
-        self.rows = np.concatenate(r_parts).astype(np.int64)
-        self.cols = np.concatenate(c_parts).astype(np.int64)
-        d = self.rows - self.cols
-        self.kl = int(max(d.max(), 0))
-        self.ku = int(max(-d.min(), 0))
-        self.ldab = self.kl + self.ku + 1
+            s_vL = np.nonzero(in_j0 & (rows == R.vL))[0]
+            copies += [(s_vL, gl["work"], "-V"), (s_vL, gl["work_abs"], "-|V|")]
+        for i, _, name in R.theta_dir:
+            copies.append((np.nonzero(in_j0 & (rows == i))[0], gl[name], "-A/2"))
+        keep = ~replaced[rows]
+        R_ = [rows[keep], np.array(units, dtype=np.int64)]
+        C_ = [cols[keep], np.array(units, dtype=np.int64)]
+        K_ = [coef[keep], np.ones(len(units))]
+        I_ = [didx[keep], np.zeros(len(units), dtype=np.int64)]
+        Pp = [is_p[keep], np.zeros(len(units), dtype=bool)]
+        nxt = D
+        self._copies = []
+        for sel, target, fac in copies:
+            R_.append(np.full(len(sel), target, dtype=np.int64))
+            C_.append(cols[sel])
+            K_.append(coef[sel])
+            I_.append(nxt + np.arange(len(sel)))
+            Pp.append(is_p[sel])
+            self._copies.append((didx[sel], fac))
+            nxt += len(sel)
+        if P.control == "stress":  # ∂_tW = V(L)Σ: −Σ and −sign(W')Σ at (W, V(L)), (|W|, V(L))
+            R_.append(np.array([gl["work"], gl["work_abs"]], dtype=np.int64))
+            C_.append(np.array([R.vL, R.vL], dtype=np.int64))
+            K_.append(np.ones(2))
+            I_.append(np.array([nxt, nxt + 1]))
+            Pp.append(np.zeros(2, dtype=bool))
+            nxt += 2
+            if P.wall_mass > 0:  # m_w ∂_tV on the v(L) row
+                R_.append(np.array([R.vL], dtype=np.int64))
+                C_.append(np.array([R.vL], dtype=np.int64))
+                K_.append(np.array([P.wall_mass]))
+                I_.append(np.zeros(1, dtype=np.int64))
+                Pp.append(np.ones(1, dtype=bool))
+        self._ncoef = nxt
+        rows, cols = np.concatenate(R_), np.concatenate(C_)
+        coef, didx, is_p = np.concatenate(K_), np.concatenate(I_), np.concatenate(Pp)
+        # unique (row, column) entries, numbered in column-major band order (a linear-time lookup)
+        d = rows - cols
+        kl, ku = int(max(d.max(), 0)), int(max(-d.min(), 0))
+        pos = (ku + d) + cols * (kl + ku + 1)
+        mark = np.zeros((kl + ku + 1) * n, dtype=bool)
+        mark[pos] = True
+        uniq = np.flatnonzero(mark)
+        inv = (np.cumsum(mark) - 1)[pos]
+        nu = len(uniq)
+        self.Gy = sp.csr_matrix((coef[~is_p], (inv[~is_p], didx[~is_p])), shape=(nu, nxt))
+        self.Gp = sp.csr_matrix((coef[is_p], (inv[is_p], didx[is_p])), shape=(nu, nxt))
+        self.Gy.sum_duplicates()
+        self.Gp.sum_duplicates()
+        self.kl, self.ku, self.ldab = kl, ku, kl + ku + 1
         # flat position in an (ldab, n) Fortran band array: ab[ku + i − j, j]
-        self.band_pos = (self.ku + d) + self.cols * self.ldab
+        self.band_pos = uniq
+        self.cols = uniq // self.ldab
+        self.rows = uniq % self.ldab - ku + self.cols
 
     # ------------------------------------------------------------------ evaluation
     def coefficients(self, t: float, y: np.ndarray, yp: np.ndarray) -> dict[str, np.ndarray]:
@@ -280,37 +325,25 @@ class JacobianPlan:
         `sigma_L`: the wall stress at (t, y, ẏ) if known (only its sign enters, through ∂|W|/∂u);
         None evaluates the residual once."""
         R, P = self.R, self.P
-        coef = self.coefficients(t, y, yp)
-        vy, vp = [], []
-        for g in self._groups:
-            val = g.coef if g.key is None else g.coef * coef[g.key][g.point]
-            z = np.zeros_like(val)
-            vy.append(val if g.part == "y" else z)
-            vp.append(val if g.part == "yp" else z)
-        vy = np.concatenate(vy)
-        vp = np.concatenate(vp)
-        out_y = [vy[self._keep_mask], np.ones(len(self._units))]
-        out_p = [vp[self._keep_mask], np.zeros(len(self._units))]
+        c = self.coefficients(t, y, yp)
+        parts = [np.ones(1)]
+        for k in self._keys:
+            v = np.broadcast_to(np.asarray(c[k], dtype=float), (self._npoints[k],))
+            parts.append(v)
+        base = np.concatenate(parts)
         drive = float(P.drive.value(t))
         if P.control == "rate":
-            s = self._sel_vL
             if sigma_L is None:
                 sigma_L = float(R.evaluate(t, y, yp)[1]["sigma_L"])
-            sgn = np.sign(drive * sigma_L)
-            for fac in (-drive, -sgn * drive):
-                out_y.append(fac * vy[s])
-                out_p.append(fac * vp[s])
+            sgn = float(np.sign(drive * sigma_L))
         else:
-            sgn = np.sign(float(y[R.vL]) * drive)
-            out_y.append(np.array([-drive, -sgn * drive]))
-            out_p.append(np.zeros(2))
-            if P.wall_mass > 0:
-                out_y.append(np.zeros(1))
-                out_p.append(np.array([P.wall_mass]))
-        for s, _ in self._sel_th:
-            out_y.append(-R.half_A * vy[s])
-            out_p.append(-R.half_A * vp[s])
-        return np.concatenate(out_y), np.concatenate(out_p)
+            sgn = float(np.sign(float(y[R.vL]) * drive))
+        factor = {"-V": -drive, "-|V|": -sgn * drive, "-A/2": -R.half_A}
+        extra = [factor[f] * base[idx] for idx, f in self._copies]
+        if P.control == "stress":
+            extra.append(np.array([-drive, -sgn * drive]))
+        dvec = np.concatenate([base, *extra]) if extra else base
+        return self.Gy @ dvec, self.Gp @ dvec
 
     def band(self, vals: np.ndarray) -> np.ndarray:
         """LAPACK band storage (kl + ku + 1, n), Fortran order, ab[ku + i − j, j] = Σ vals at (i, j)."""

@@ -35,6 +35,10 @@ from tegap.gap.residual import Residual
 log = logging.getLogger(__name__)
 
 
+def _address(x: np.ndarray) -> int:
+    return x.__array_interface__["data"][0]
+
+
 @dataclass
 class NewtonStats:
     """Counts since construction."""
@@ -42,6 +46,7 @@ class NewtonStats:
     jac_evals: int = 0
     factorizations: int = 0
     psolves: int = 0
+    solves_skipped: int = 0
     jtimes: int = 0
 
 
@@ -96,6 +101,8 @@ class BandNewton:
         self.Cy = self.Cp = None
         self.lu = None
         self.piv = None
+        self.cj = None
+        self._last_jv = None
         self.stats = NewtonStats()
 
     @property
@@ -142,10 +149,21 @@ class BandNewton:
         # info > 0: exactly singular U (a zero pivot); the solve then returns inf/nan and IDA
         # reports a linear-solver failure, which the stepper turns into a located RunFailure
         self.lu, self.piv = lu, piv
+        self.cj = cj
+        self._last_jv = None
         self.stats.factorizations += 1
 
     def solve(self, t, y, yp, res, rv, zv, cj, delta) -> None:
-        """z = J⁻¹ r: dgbtrs on the coupled block, substitution for the accumulators."""
+        """z = J⁻¹ r: dgbtrs on the coupled block, substitution for the accumulators.
+
+        GMRES's second solve of each linear iteration is P⁻¹(J v) with v the Krylov vector it just
+        multiplied — and v sits in the output buffer already (SPGMR writes P⁻¹ A V_l into the
+        buffer that held V_l). When c_j is the factorised one, J = P exactly and P⁻¹(J v) = v, so
+        that solve is skipped (`stats.solves_skipped`); any other call is solved."""
+        if self._is_pv(rv, zv, cj):
+            self.stats.solves_skipped += 1
+            self.stats.psolves += 1
+            return
         zx, info = dgbtrs(self.lu, self.kl, self.ku, rv[self.cidx], self.piv)
         zv[self.cidx] = zx
         ra = rv[self.aidx] - self.Cy @ zx - cj * (self.Cp @ zx)
@@ -160,6 +178,28 @@ class BandNewton:
         Jv[self.cidx] = dgbmv(nc, nc, kl, ku, cj, self.Bp, vx, beta=1.0, y=out, overwrite_y=1)
         Jv[self.aidx] = self.Cy @ vx + cj * (self.Cp @ vx + v[self.aidx])
         self.stats.jtimes += 1
+        self._last_jv = (_address(v), _address(Jv), cj, self._sample(v), self._sample(Jv))
+
+    @staticmethod
+    def _sample(x: np.ndarray) -> tuple:
+        m = len(x)
+        return (float(x[0]), float(x[m // 3]), float(x[(2 * m) // 3]), float(x[-1]))
+
+    def _is_pv(self, rv, zv, cj) -> bool:
+        """True when (rv, zv) are the (J v, v) buffers of the latest J v, unchanged, at the
+        factorised c_j (then P⁻¹ rv = v = the content of zv)."""
+        last = self._last_jv
+        self._last_jv = None
+        if last is None or cj != self.cj:
+            return False
+        pv, pjv, cj_jv, sv, sjv = last
+        return (
+            cj_jv == cj
+            and _address(zv) == pv
+            and _address(rv) == pjv
+            and self._sample(zv) == sv
+            and self._sample(rv) == sjv
+        )
 
     def ida_options(self) -> dict:
         """The IDA keyword arguments that install this linear algebra."""

@@ -337,6 +337,7 @@ class Stepper:
                 {
                     "factorizations": st.factorizations,
                     "linear_iters": st.psolves,
+                    "solves_skipped": st.solves_skipped,
                     "jtimes": st.jtimes,
                 }
             )

@@ -7,14 +7,18 @@ Protocol (one process, one run, so every ratio compares like with like on the sa
    loosest rtol whose probe (wall stress and T_m at the moving wall at t_end) is within `target` (relative)
    is used at every N. The achieved probe errors are re-measured at each N up to `ref_max_n`.
 2. **Timing.** Median wall time over `repeats` runs (fewer at the largest N), counts from the last run.
-3. **Limit.** `dgbsv` of tegap's Newton system (unknowns and half-bandwidths read from
-   `tegap.gap.stepper.bandwidth`), median of repeats, × tegap's Newton iterations.
+3. **Limit.** `dgbsv` (LAPACK banded LU + solve) of the system tegap's Newton iteration factors — the
+   coupled block of v, θ, ε (, ε_d) with its half-bandwidths (`tegap.gap.newton.BandNewton`; the energy
+   accumulators are substituted, not factored) — median of repeats, × tegap's Newton iterations.
+4. **What is timed.** tegap: `tegap.gap.solve` whole (mesh, operators, Jacobian plan, integration,
+   final frame); the peer: its integration (its grid and sparsity set-up excluded). The comparison is
+   therefore conservative for tegap.
 
-Newton iterations: scikit-sundae's IDA result exposes only `nfev` (IDAGetNumResEvals) and `njev`; IDA
-evaluates the residual once per Newton iteration and counts its banded difference-quotient Jacobian's
-(ml + mu + 1) evaluations apart, so Newton iterations ≈ `rhs_evals` (an estimate, labelled `~`), and the
-total residual evaluations ≈ rhs_evals + jac_evals·(ml + mu + 1). Likewise scipy BDF's `nfev` counts one
-f per Newton iteration; the peer counts every rhs call itself (FD Jacobian columns included).
+Counts. tegap (analytic Jacobian, `tegap.gap.newton`): Newton iterations = residual evaluations made by
+IDA (one per iteration, consistent initial values included), Jacobian evaluations = preconditioner set-ups
+(one `dgbtrf` each); no difference-quotient residuals. With IDA's difference-quotient band Jacobian (a
+mobile ρ₂) each Jacobian costs ml + mu + 1 residuals, counted into `res_evals`. scipy BDF's `nfev` counts
+one f per Newton iteration; the peer counts every rhs call itself (FD Jacobian columns included).
 """
 
 from __future__ import annotations
@@ -38,7 +42,7 @@ from tegap.results import Recorder
 log = logging.getLogger(__name__)
 
 REF_RTOL = 1e-10
-RTOL_LADDER = (1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9)
+RTOL_LADDER = (1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 3e-6, 1e-6, 1e-7, 1e-8, 1e-9)
 ATOL_FACTOR = 1e-3  # atol = rtol·ATOL_FACTOR (θ, strains; the peer's v gets rtol·V)
 
 
@@ -250,7 +254,9 @@ def benchmark(
                 log.info("%s N=%d: %.3fs, %d steps", key, N, wall, last.steps)
                 if solver == "tegap":
                     ml, mu = last.band
-                    t_lu = limit.time_dgbsv(last.n_dof, ml, mu, repeats=7 if N < 1e5 else 3)
+                    # the system tegap factors: the coupled block (accumulators are substituted)
+                    n_lu = int(last.extra.get("newton_n", last.n_dof))
+                    t_lu = limit.time_dgbsv(n_lu, ml, mu, repeats=7 if N < 1e5 else 3)
                     lim = Run(
                         last.probe,
                         t_lu * last.newton,
@@ -258,7 +264,7 @@ def benchmark(
                         last.newton,
                         0,
                         0,
-                        last.n_dof,
+                        n_lu,
                         last.band,
                         {"dgbsv_s": t_lu},
                     )

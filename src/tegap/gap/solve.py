@@ -48,8 +48,10 @@ def run_problem(
     *,
     checkpoint: Checkpoint | None = None,
     restart: tuple[float, np.ndarray, np.ndarray] | None = None,
+    analytic_jacobian: bool = True,
 ) -> tuple[Final, Outcome]:
-    """Integrate a built problem; returns the Final and the stepper outcome (final y, ẏ)."""
+    """Integrate a built problem; returns the Final and the stepper outcome (final y, ẏ).
+    `analytic_jacobian=False`: IDA's difference-quotient band Jacobian (`tegap.gap.stepper`)."""
     case = P.case
     R = Residual(P)
     observer.start(RunMeta(case=case, solver="gap", columns=columns_for(P)))
@@ -78,7 +80,7 @@ def run_problem(
         if checkpoint is not None:
             checkpoint(float(t), y.copy(), yp.copy())
 
-    stepper = Stepper(P, R)
+    stepper = Stepper(P, R, analytic_jacobian=analytic_jacobian)
     if not legs:
         raise RunFailure("nothing to integrate after the restart time", t=t_start)
     with np.errstate(under="ignore"):
@@ -108,6 +110,7 @@ def run_problem(
             "unknowns": P.layout.n,
             "lband": out.band[0],
             "uband": out.band[1],
+            "newton_unknowns": out.newton.get("newton_unknowns", P.layout.n),
         },
     }
     return Final(final=final, energy=energy, stats=stats, extra=extra), out

@@ -135,13 +135,16 @@ def atol_vector(P: GapProblem) -> np.ndarray:
 class Stepper:
     """Integrates one problem over the output legs, calling `emit(t, y, yp)` at the output times."""
 
-    def __init__(self, P: GapProblem, R: Residual) -> None:
+    def __init__(self, P: GapProblem, R: Residual, *, analytic_jacobian: bool = True) -> None:
+        """`analytic_jacobian=False` forces IDA's banded difference-quotient Jacobian (the only
+        choice for a mobile ρ₂; otherwise kept for comparisons)."""
         self.P = P
         self.R = R
         tm = P.case.time
         self.rtol = tm.rtol
         self.atol = tm.atol
-        self.newton = None if P.mobile else BandNewton(R)
+        self.newton = None if (P.mobile or not analytic_jacobian) else BandNewton(R)
+        self.newton_unknowns = P.layout.n if self.newton is None else self.newton.nc
         if self.newton is None:
             self.band = bandwidth(P)
             linear = {"linsolver": "band", "lband": self.band[0], "uband": self.band[1]}
@@ -329,7 +332,7 @@ class Stepper:
         `njev` is its Jacobian count (IDA's own counts only difference-quotient Jacobians)."""
         out.nfev, out.steps = nfev, self.steps
         out.njev = njev
-        out.newton = {"residual_calls": self.R.calls}
+        out.newton = {"residual_calls": self.R.calls, "newton_unknowns": self.newton_unknowns}
         if self.newton is not None:
             st = self.newton.stats
             out.njev = st.jac_evals

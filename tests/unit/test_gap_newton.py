@@ -1,0 +1,91 @@
+"""The analytic Newton linear algebra (`tegap.gap.newton`): exact solves, J v, the skipped solve, and
+the same solution as IDA's own difference-quotient band Jacobian (issue 6)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tegap.bench.cases import bench_case
+from tegap.gap.jacobian import jacobian
+from tegap.gap.newton import BandNewton
+from tegap.gap.problem import build_problem
+from tegap.gap.residual import Residual
+from tegap.gap.solve import run_problem
+from tegap.results import Recorder
+
+from .test_gap_jacobian import CASES, _case, _random_state
+
+
+def _setup(name, rng, cj=13.0, t=0.3):
+    P = build_problem(_case(**CASES[name]))
+    R = Residual(P)
+    y, yp = _random_state(P, rng)
+    r = R.evaluate(t, y, yp)[0]  # sets R.last (the wall stress sign)
+    B = BandNewton(R)
+    B.setup(t, y, yp, r, cj)
+    J = jacobian(R, t, y, yp, cj).toarray()
+    return P, B, J, (t, y, yp, r)
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_solve_inverts_the_analytic_jacobian(name, rng):
+    P, B, J, (t, y, yp, r) = _setup(name, rng)
+    rv = rng.standard_normal(P.layout.n)
+    zv = np.zeros_like(rv)
+    B.solve(t, y, yp, r, rv, zv, 13.0, 0.0)
+    assert np.linalg.norm(J @ zv - rv) <= 1e-10 * np.linalg.norm(rv) * np.linalg.cond(J) ** 0.5
+    # accumulators are not factored: the block is smaller than the system
+    assert B.nc < P.layout.n and B.stats.solves_skipped == 0
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_jtimes_is_the_jacobian_at_any_cj(name, rng):
+    P, B, _, (t, y, yp, r) = _setup(name, rng)
+    v = rng.standard_normal(P.layout.n)
+    for cj in (13.0, 2.5):
+        J = jacobian(B.R, t, y, yp, cj).toarray()
+        Jv = np.zeros_like(v)
+        B.jtimes(t, y, yp, r, v, Jv, cj)
+        np.testing.assert_allclose(Jv, J @ v, rtol=1e-12, atol=1e-12 * np.abs(J).max())
+
+
+def test_second_gmres_solve_skipped_only_when_exact(rng):
+    """solve(J v → v's buffer) at the factorised c_j returns v untouched; at another c_j, or with
+    another output buffer, it is solved."""
+    P, B, J, (t, y, yp, r) = _setup("rate-P1-corot", rng)
+    v = rng.standard_normal(P.layout.n)
+    Jv = np.zeros_like(v)
+    B.jtimes(t, y, yp, r, v, Jv, 13.0)
+    v_before = v.copy()
+    B.solve(t, y, yp, r, Jv, v, 13.0, 0.0)
+    assert B.stats.solves_skipped == 1
+    np.testing.assert_array_equal(v, v_before)
+    np.testing.assert_allclose(np.linalg.solve(J, Jv), v_before, rtol=1e-8, atol=1e-10)
+    # a different c_j: J ≠ P, so it must be solved
+    B.jtimes(t, y, yp, r, v, Jv, 7.0)
+    z = np.zeros_like(v)
+    B.solve(t, y, yp, r, Jv, z, 7.0, 0.0)
+    assert B.stats.solves_skipped == 1
+    # same c_j but the output is not the J v input buffer
+    B.jtimes(t, y, yp, r, v, Jv, 13.0)
+    B.solve(t, y, yp, r, Jv, z, 13.0, 0.0)
+    assert B.stats.solves_skipped == 1
+    np.testing.assert_allclose(J @ z, Jv, rtol=1e-8, atol=1e-10 * np.abs(Jv).max())
+
+
+@pytest.mark.parametrize("order", [1, 2])
+def test_analytic_and_difference_quotient_newton_agree(order):
+    """The banding transient with both Newton linear algebras: the same solution to the tolerance,
+    and the analytic one needs no difference-quotient residuals."""
+    case = bench_case("transient", 60, order, rtol=1e-7, atol=1e-10)
+    out = {}
+    for analytic in (True, False):
+        fin, _ = run_problem(build_problem(case), Recorder(), analytic_jacobian=analytic)
+        out[analytic] = fin
+    a, d = out[True], out[False]
+    assert abs(a.final["wall_stress"] - d.final["wall_stress"]) < 1e-5 * abs(d.final["wall_stress"])
+    assert abs(a.energy["residual"]) < 1e-5
+    assert a.stats["factorizations"] == a.stats["jac_evals"] >= 1
+    assert a.stats["residual_calls"] == a.stats["rhs_evals"]
+    assert "factorizations" not in d.stats

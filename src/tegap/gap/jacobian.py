@@ -51,6 +51,29 @@ def product_triplets(L: sp.spmatrix, Rm: sp.spmatrix):
     return Lc.indices[ia], Rr.indices[jb], Lc.data[ia] * Rr.data[jb], point
 
 
+def _unique_entries(rows: np.ndarray, cols: np.ndarray, n: int, near: int = 64):
+    """Unique (row, column) pairs and each triplet's index among them. Entries within `near` of the
+    diagonal (all of them in tegap's layout) are numbered by a linear-time lookup of their band
+    position; any others by sorting."""
+    d = rows - cols
+    is_near = np.abs(d) <= near
+    dn, cn = d[is_near], cols[is_near]
+    kl = int(max(dn.max(initial=0), 0))
+    ku = int(max(-dn.min(initial=0), 0))
+    ld = kl + ku + 1
+    pos = (ku + dn) + cn * ld
+    mark = np.zeros(ld * n, dtype=bool)
+    mark[pos] = True
+    band_u = np.flatnonzero(mark)
+    inv = np.empty(len(rows), dtype=np.int64)
+    inv[is_near] = (np.cumsum(mark) - 1)[pos]
+    far_u, far_inv = np.unique(rows[~is_near] * n + cols[~is_near], return_inverse=True)
+    inv[~is_near] = len(band_u) + far_inv
+    cu = np.concatenate([band_u // ld, far_u % n])
+    ru = np.concatenate([band_u % ld - ku + band_u // ld, far_u // n])
+    return ru, cu, inv
+
+
 def _const_triplets(A: sp.spmatrix):
     c = sp.coo_matrix(A)
     c.sum_duplicates()
@@ -234,24 +257,13 @@ class JacobianPlan:
         self._ncoef = nxt
         rows, cols = np.concatenate(R_), np.concatenate(C_)
         coef, didx, is_p = np.concatenate(K_), np.concatenate(I_), np.concatenate(Pp)
-        # unique (row, column) entries, numbered in column-major band order (a linear-time lookup)
-        d = rows - cols
-        kl, ku = int(max(d.max(), 0)), int(max(-d.min(), 0))
-        pos = (ku + d) + cols * (kl + ku + 1)
-        mark = np.zeros((kl + ku + 1) * n, dtype=bool)
-        mark[pos] = True
-        uniq = np.flatnonzero(mark)
-        inv = (np.cumsum(mark) - 1)[pos]
-        nu = len(uniq)
+        uniq_r, uniq_c, inv = _unique_entries(rows, cols, n)
+        nu = len(uniq_r)
         self.Gy = sp.csr_matrix((coef[~is_p], (inv[~is_p], didx[~is_p])), shape=(nu, nxt))
         self.Gp = sp.csr_matrix((coef[is_p], (inv[is_p], didx[is_p])), shape=(nu, nxt))
         self.Gy.sum_duplicates()
         self.Gp.sum_duplicates()
-        self.kl, self.ku, self.ldab = kl, ku, kl + ku + 1
-        # flat position in an (ldab, n) Fortran band array: ab[ku + i − j, j]
-        self.band_pos = uniq
-        self.cols = uniq // self.ldab
-        self.rows = uniq % self.ldab - ku + self.cols
+        self.rows, self.cols = uniq_r, uniq_c
 
     # ------------------------------------------------------------------ evaluation
     def coefficients(self, t: float, y: np.ndarray, yp: np.ndarray) -> dict[str, np.ndarray]:
@@ -344,11 +356,6 @@ class JacobianPlan:
             extra.append(np.array([-drive, -sgn * drive]))
         dvec = np.concatenate([base, *extra]) if extra else base
         return self.Gy @ dvec, self.Gp @ dvec
-
-    def band(self, vals: np.ndarray) -> np.ndarray:
-        """LAPACK band storage (kl + ku + 1, n), Fortran order, ab[ku + i − j, j] = Σ vals at (i, j)."""
-        flat = np.bincount(self.band_pos, vals, minlength=self.ldab * self.n)
-        return flat.reshape(self.n, self.ldab).T
 
     def matrix(self, t: float, y: np.ndarray, yp: np.ndarray, cj: float) -> sp.csr_matrix:
         """J as a CSR matrix (duplicates summed)."""

@@ -81,7 +81,8 @@ def test_analytic_and_difference_quotient_newton_agree(order):
     case = bench_case("transient", 60, order, rtol=1e-7, atol=1e-10)
     out = {}
     for analytic in (True, False):
-        fin, _ = run_problem(build_problem(case), Recorder(), analytic_jacobian=analytic)
+        P = build_problem(case, accumulators_last=analytic)  # DQ: accumulators in the band
+        fin, _ = run_problem(P, Recorder(), analytic_jacobian=analytic)
         out[analytic] = fin
     a, d = out[True], out[False]
     assert abs(a.final["wall_stress"] - d.final["wall_stress"]) < 1e-5 * abs(d.final["wall_stress"])

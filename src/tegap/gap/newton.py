@@ -68,11 +68,15 @@ class BandNewton:
         for idx in lay.acc.values():
             is_acc[idx] = True
         is_acc[list(lay.glob.values())] = True
-        self.cidx = np.nonzero(~is_acc)[0]
-        self.aidx = np.nonzero(is_acc)[0]
+        cidx = np.nonzero(~is_acc)[0]
+        aidx = np.nonzero(is_acc)[0]
         red = np.full(n, -1, dtype=np.int64)
-        red[self.cidx] = np.arange(len(self.cidx))
-        red[self.aidx] = np.arange(len(self.aidx))
+        red[cidx] = np.arange(len(cidx))
+        red[aidx] = np.arange(len(aidx))
+        self.cidx, self.aidx = cidx, aidx
+        if np.array_equal(cidx, np.arange(len(cidx))):  # accumulators last: views, no gathers
+            self.cidx = slice(0, len(cidx))
+            self.aidx = slice(len(cidx), n)
         rows, cols = p.rows, p.cols
         ra, ca = is_acc[rows], is_acc[cols]
         if np.any(~ra & ca):
@@ -83,7 +87,8 @@ class BandNewton:
         self.selD = np.nonzero(ra & ca)[0]
         rA, cA = red[rows[self.selA]], red[cols[self.selA]]
         d = rA - cA
-        self.nc = nc = len(self.cidx)
+        self.nc = nc = len(cidx)
+        na = n - nc
         self.kl = int(max(d.max(), 0))
         self.ku = int(max(-d.min(), 0))
         self.ldab = self.kl + self.ku + 1
@@ -93,7 +98,7 @@ class BandNewton:
         key = rC * nc + cC
         uniq, self.posC = np.unique(key, return_inverse=True)
         self.C_indices = (uniq % nc).astype(np.int32)
-        self.C_indptr = np.searchsorted(uniq // nc, np.arange(len(self.aidx) + 1)).astype(np.int32)
+        self.C_indptr = np.searchsorted(uniq // nc, np.arange(na + 1)).astype(np.int32)
         self.nCu = len(uniq)
         self.By = np.zeros((self.ldab, nc), order="F")
         self.Bp = np.zeros((self.ldab, nc), order="F")
@@ -116,7 +121,7 @@ class BandNewton:
 
     def _csr(self, vals: np.ndarray) -> sp.csr_matrix:
         data = np.bincount(self.posC, vals, minlength=self.nCu)
-        shape = (len(self.aidx), self.nc)
+        shape = (self.plan.n - self.nc, self.nc)
         return sp.csr_matrix((data, self.C_indices, self.C_indptr), shape=shape)
 
     # --------------------------------------------------------------- IDA callbacks

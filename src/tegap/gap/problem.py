@@ -152,8 +152,18 @@ def accumulator_names(material) -> tuple[str, ...]:
     return tuple(names)
 
 
-def build_problem(case, *, sources: Sources | None = None, order: int | None = None) -> GapProblem:
-    """Discretise one case (see module docstring). `order` overrides `gap.order` (tests)."""
+def build_problem(
+    case,
+    *,
+    sources: Sources | None = None,
+    order: int | None = None,
+    accumulators_last: bool | None = None,
+) -> GapProblem:
+    """Discretise one case (see module docstring). `order` overrides `gap.order` (tests).
+
+    `accumulators_last` (default: unless ρ₂ is mobile): energy accumulators after the field
+    unknowns, for the analytic Newton (`tegap.gap.newton`); IDA's difference-quotient band Jacobian
+    needs them in their element's block (`tegap.gap.spaces.build_layout`)."""
     m = case.material
     mobile = m.density is not None and m.density.mode == "mobile"
     if mobile:
@@ -177,7 +187,11 @@ def build_problem(case, *, sources: Sources | None = None, order: int | None = N
         dbn = skfem.CellBasis(gmesh.mesh, ed, quadrature=lobatto(k))
     dbe = skfem.CellBasis(gmesh.mesh, ed, quadrature=endq)
     acc = accumulator_names(m)
-    lay = build_layout(gmesh, cb, db, m.corotational, acc, mobile=mobile)
+    if accumulators_last is None:
+        accumulators_last = not mobile
+    lay = build_layout(
+        gmesh, cb, db, m.corotational, acc, mobile=mobile, accumulators_last=accumulators_last
+    )
     ops = assemble(
         cb, db, dbe, cbn, lay, gmesh.h, rho=m.rho, eta=m.eta, D=m.meso.D, D_e=m.strain_diffusion
     )

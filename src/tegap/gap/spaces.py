@@ -101,11 +101,16 @@ def build_layout(
     corotational: bool,
     acc_names: tuple[str, ...],
     mobile: bool = False,
+    accumulators_last: bool = False,
 ) -> Layout:
     """Assign global indices by sorting every unknown by (position, rank).
 
     `mobile`: add the cumulative mass Q ∈ P_k of a mobile ρ₂ (`tegap.gap.density`), ranked after the
-    other unknowns at each position (a frozen-ρ₂ layout is unchanged)."""
+    other unknowns at each position (a frozen-ρ₂ layout is unchanged).
+    `accumulators_last`: the energy accumulators (still one per element and term) and the wall
+    scalars after all field unknowns instead of in their element's block. The analytic Newton
+    (`tegap.gap.newton`) substitutes them rather than factoring them, so they need not sit in the
+    band, and the factored block is then one contiguous slice."""
     nodes = gmesh.nodes
     mid = gmesh.midpoints
     L = gmesh.L
@@ -151,17 +156,22 @@ def build_layout(
         keys_rank.append(np.full(nd, _RANK[name]))
         tags.append((name, nd))
 
+    end = L * (1 + 1e-12) + 1.0  # after every field unknown
     for k, name in enumerate(acc_names):
-        keys_pos.append(mid)
-        keys_rank.append(np.full(ne, _RANK["acc"] + k))
+        if accumulators_last:  # equal keys: lexsort keeps the element order
+            keys_pos.append(np.full(ne, end))
+            keys_rank.append(np.full(ne, 10 + k))
+        else:
+            keys_pos.append(mid)
+            keys_rank.append(np.full(ne, _RANK["acc"] + k))
         tags.append(("acc:" + name, ne))
 
     for k, name in enumerate(GLOBAL_LOWER):
-        keys_pos.append(np.array([-1.0 - 1e-9 * (k + 1)]))
-        keys_rank.append(np.array([k]))
+        keys_pos.append(np.array([end if accumulators_last else -1.0 - 1e-9 * (k + 1)]))
+        keys_rank.append(np.array([5 + k if accumulators_last else k]))
         tags.append(("glob:" + name, 1))
     for k, name in enumerate(GLOBAL_UPPER):
-        keys_pos.append(np.array([L * (1 + 1e-12) + 1.0]))
+        keys_pos.append(np.array([end]))
         keys_rank.append(np.array([k]))
         tags.append(("glob:" + name, 1))
 

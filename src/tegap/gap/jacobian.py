@@ -57,7 +57,8 @@ def _unique_entries(rows: np.ndarray, cols: np.ndarray, n: int, near: int = 64):
     position; any others by sorting."""
     d = rows - cols
     is_near = np.abs(d) <= near
-    dn, cn = d[is_near], cols[is_near]
+    all_near = bool(is_near.all())
+    dn, cn = (d, cols) if all_near else (d[is_near], cols[is_near])
     kl = int(max(dn.max(initial=0), 0))
     ku = int(max(-dn.min(initial=0), 0))
     ld = kl + ku + 1
@@ -65,8 +66,11 @@ def _unique_entries(rows: np.ndarray, cols: np.ndarray, n: int, near: int = 64):
     mark = np.zeros(ld * n, dtype=bool)
     mark[pos] = True
     band_u = np.flatnonzero(mark)
+    number = np.cumsum(mark, dtype=np.int64) - 1
+    if all_near:
+        return band_u % ld - ku + band_u // ld, band_u // ld, number[pos]
     inv = np.empty(len(rows), dtype=np.int64)
-    inv[is_near] = (np.cumsum(mark) - 1)[pos]
+    inv[is_near] = number[pos]
     far_u, far_inv = np.unique(rows[~is_near] * n + cols[~is_near], return_inverse=True)
     inv[~is_near] = len(band_u) + far_inv
     cu = np.concatenate([band_u // ld, far_u % n])
@@ -225,18 +229,21 @@ class JacobianPlan:
             copies += [(s_vL, gl["work"], "-V"), (s_vL, gl["work_abs"], "-|V|")]
         for i, _, name in R.theta_dir:
             copies.append((np.nonzero(in_j0 & (rows == i))[0], gl[name], "-A/2"))
-        keep = ~replaced[rows]
-        R_ = [rows[keep], np.array(units, dtype=np.int64)]
-        C_ = [cols[keep], np.array(units, dtype=np.int64)]
-        K_ = [coef[keep], np.ones(len(units))]
-        I_ = [didx[keep], np.zeros(len(units), dtype=np.int64)]
-        Pp = [is_p[keep], np.zeros(len(units), dtype=bool)]
+        # replaced rows keep their entries with coefficient 0 (cheaper than dropping them); the
+        # copies below read the un-replaced coefficients
+        coef0 = coef
+        coef = np.where(replaced[rows], 0.0, coef)
+        R_ = [rows, np.array(units, dtype=np.int64)]
+        C_ = [cols, np.array(units, dtype=np.int64)]
+        K_ = [coef, np.ones(len(units))]
+        I_ = [didx, np.zeros(len(units), dtype=np.int64)]
+        Pp = [is_p, np.zeros(len(units), dtype=bool)]
         nxt = D
         self._copies = []
         for sel, target, fac in copies:
             R_.append(np.full(len(sel), target, dtype=np.int64))
             C_.append(cols[sel])
-            K_.append(coef[sel])
+            K_.append(coef0[sel])
             I_.append(nxt + np.arange(len(sel)))
             Pp.append(is_p[sel])
             self._copies.append((didx[sel], fac))
@@ -259,10 +266,10 @@ class JacobianPlan:
         coef, didx, is_p = np.concatenate(K_), np.concatenate(I_), np.concatenate(Pp)
         uniq_r, uniq_c, inv = _unique_entries(rows, cols, n)
         nu = len(uniq_r)
-        self.Gy = sp.csr_matrix((coef[~is_p], (inv[~is_p], didx[~is_p])), shape=(nu, nxt))
-        self.Gp = sp.csr_matrix((coef[is_p], (inv[is_p], didx[is_p])), shape=(nu, nxt))
-        self.Gy.sum_duplicates()
-        self.Gp.sum_duplicates()
+        # one matrix: rows [0, nu) the ∂F/∂y values, [nu, 2nu) the ∂F/∂ẏ values of the entries
+        G = sp.csr_matrix((coef, (inv + nu * is_p, didx)), shape=(2 * nu, nxt))
+        G.sum_duplicates()
+        self.G, self._nu = G, nu
         self.rows, self.cols = uniq_r, uniq_c
 
     # ------------------------------------------------------------------ evaluation
@@ -355,7 +362,8 @@ class JacobianPlan:
         if P.control == "stress":
             extra.append(np.array([-drive, -sgn * drive]))
         dvec = np.concatenate([base, *extra]) if extra else base
-        return self.Gy @ dvec, self.Gp @ dvec
+        vals = self.G @ dvec
+        return vals[: self._nu], vals[self._nu :]
 
     def matrix(self, t: float, y: np.ndarray, yp: np.ndarray, cj: float) -> sp.csr_matrix:
         """J as a CSR matrix (duplicates summed)."""

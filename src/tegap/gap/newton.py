@@ -103,6 +103,8 @@ class BandNewton:
         self.By = np.zeros((self.ldab, nc), order="F")
         self.Bp = np.zeros((self.ldab, nc), order="F")
         self.ab = np.zeros((2 * self.kl + self.ku + 1, nc), order="F")
+        self._Jband = np.zeros((self.ldab, nc), order="F")
+        self._Jband_cj = None
         self.Cy = self.Cp = None
         self.lu = None
         self.piv = None
@@ -138,6 +140,7 @@ class BandNewton:
         self.Bp[:] = self._band(vp[self.selA])
         self.Cy = self._csr(vy[self.selC])
         self.Cp = self._csr(vp[self.selC])
+        self._Jband_cj = None
         self.stats.jac_evals += 1
         self.factor(cj)
 
@@ -179,8 +182,11 @@ class BandNewton:
         """J v = (∂F/∂y) v + c_j (∂F/∂ẏ) v from the stored blocks."""
         nc, kl, ku = self.nc, self.kl, self.ku
         vx = v[self.cidx]
-        out = dgbmv(nc, nc, kl, ku, 1.0, self.By, vx)
-        Jv[self.cidx] = dgbmv(nc, nc, kl, ku, cj, self.Bp, vx, beta=1.0, y=out, overwrite_y=1)
+        if cj != self._Jband_cj:  # ∂F/∂y + c_j ∂F/∂ẏ, kept while c_j repeats (one mat-vec then)
+            np.multiply(self.Bp, cj, out=self._Jband)
+            self._Jband += self.By
+            self._Jband_cj = cj
+        Jv[self.cidx] = dgbmv(nc, nc, kl, ku, 1.0, self._Jband, vx)
         Jv[self.aidx] = self.Cy @ vx + cj * (self.Cp @ vx + v[self.aidx])
         self.stats.jtimes += 1
         self._last_jv = (_address(v), _address(Jv), cj, self._sample(v), self._sample(Jv))

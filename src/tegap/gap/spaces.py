@@ -259,8 +259,13 @@ class PointSet:
     Q_T: sp.csr_matrix | None = field(repr=False, default=None)
 
     def per_element(self, f: np.ndarray) -> np.ndarray:
-        """∫_e f dy for every element (f at the points)."""
-        return (f * self.w).reshape(self.ne, self.nq).sum(axis=1)
+        """∫_e f dy for every element (f at the points; point-major sums, which numpy does ~20x
+        faster than `.sum(axis=1)` over the short quadrature axis)."""
+        fw = (f * self.w).reshape(self.ne, self.nq)
+        out = fw[:, 0].copy()
+        for k in range(1, self.nq):
+            out += fw[:, k]
+        return out
 
 
 def point_set(

@@ -100,6 +100,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="N <= 1e3, CI smoke")
     ap.add_argument("--json", action="store_true", help="print one JSON object")
+    ap.add_argument("--save", metavar="PATH", help="also write the JSON object to PATH")
     ap.add_argument("--sizes", type=int, nargs="*", help="override element counts")
     ap.add_argument("--problems", nargs="*", default=["transient", "stationary"])
     ap.add_argument("--orders", type=int, nargs="*", help="tegap orders (default 1 2)")
@@ -134,6 +135,9 @@ def main(argv: list[str] | None = None) -> int:
         uniform=not args.no_uniform,
         **cfg,
     )
+    if args.save:
+        with open(args.save, "w", encoding="utf-8") as fh:
+            json.dump(_clean(summary), fh, indent=1)
     if args.json:
         print(json.dumps(_clean(summary), indent=1))
     else:

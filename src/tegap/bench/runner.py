@@ -41,7 +41,10 @@ from tegap.results import Recorder
 
 log = logging.getLogger(__name__)
 
-REF_RTOL = 1e-10
+# 1e-10 (atol 1e-13) is at round-off for the P2 gap system: IDA's corrector fails on the stationary
+# band (t ≈ 22, with the analytic and with the difference-quotient Jacobian alike); 1e-9 runs and is
+# still five decades below the 1e-4 probe target.
+REF_RTOL = 1e-9
 RTOL_LADDER = (1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 3e-6, 1e-6, 1e-7, 1e-8, 1e-9)
 ATOL_FACTOR = 1e-3  # atol = rtol·ATOL_FACTOR (θ, strains; the peer's v gets rtol·V)
 

@@ -61,3 +61,39 @@ def test_tegap_run_and_limit_row_when_gap_present():
     run = runner.run_tegap("transient", 100, 1, 1e-5)
     assert run.steps > 0 and run.newton > 0 and run.n_dof > 0 and run.band[0] > 0
     assert set(run.probe) == {"wall_stress", "T_m_wall"}
+    # the limit is sized on the block tegap factors (v, θ, ε of 101 nodes / 100 elements)
+    assert run.extra["newton_n"] == 3 * 100 + 2 < run.n_dof
+
+
+def test_quick_bench_script_smoke(tmp_path):
+    """`scripts/bench.py --quick` as CI runs it: completes, writes the JSON object with every row and
+    ratio, and each solver met the probe-accuracy target where a reference was run. No timing is
+    asserted (issue 6: the bench must not fail on noise)."""
+    import subprocess
+    import sys
+
+    out = tmp_path / "bench.json"
+    proc = subprocess.run(
+        [sys.executable, str(ROOT / "scripts" / "bench.py"), "--quick", "--save", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert "ratio_vs_peer" in proc.stdout  # the printed table
+    summary = json.loads(out.read_text())
+    rows = summary["rows"]
+    solvers = {(r["problem"], r["N"], r["order"], r["solver"]) for r in rows}
+    for N in (100, 1000):
+        assert ("transient", N, 1, "peer") in solvers
+        for order in (1, 2):
+            assert ("transient", N, order, "tegap") in solvers
+            assert ("transient", N, order, "limit") in solvers
+            assert f"transient/N{N}/P{order}" in summary["ratio_vs_peer"]
+            assert f"transient/N{N}/P{order}" in summary["ratio_vs_limit"]
+    for r in rows:
+        if r["probe_err"] is not None:
+            assert r["probe_err"] <= summary["target_rel_probe_err"], r
+        if r["solver"] == "tegap":
+            assert r["newton"] > 0 and r["jac_evals"] > 0 and r["steps"] > 0
+    assert summary["uniform"]["max_rel_sigma_diff"] < 1e-5

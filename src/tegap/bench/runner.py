@@ -108,7 +108,12 @@ def run_tegap(problem: str, N: int, order: int, rtol: float) -> Run:
         band=(ml, mu),
         extra={
             "analytic_jacobian": analytic,
-            **{k: st[k] for k in ("factorizations", "linear_iters", "jtimes") if k in st},
+            "newton_n": int(mesh.get("newton_unknowns", mesh["unknowns"])),
+            **{
+                k: st[k]
+                for k in ("factorizations", "linear_iters", "solves_skipped", "jtimes")
+                if k in st
+            },
         },
     )
 

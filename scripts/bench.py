@@ -58,7 +58,7 @@ def format_table(summary: dict) -> str:
     lines = [head, "-" * len(head)]
     for r in summary["rows"]:
         err = "-" if r["probe_err"] is None else f"{r['probe_err']:.1e}"
-        newton = f"~{r['newton']}" if r["solver"] != "peer" else str(r["newton"])
+        newton = str(r["newton"])  # counted exactly (tegap: IDA's residual calls)
         lines.append(
             f"{r['problem']:<11}{r['N']:>7} {r['order']:>2} {r['solver']:<6}{r['n_dof']:>8}"
             f"{r['rtol']:>8.0e}{r['repeats']:>4}{r['wall_s']:>10.4f}{r['steps']:>7}{newton:>8}"

@@ -110,7 +110,10 @@ class _Group:
 class JacobianPlan:
     """The Jacobian of one problem's residual as precomputed triplets (module docstring)."""
 
-    def __init__(self, R: Residual) -> None:
+    def __init__(self, R: Residual, destination=None) -> None:
+        """`destination(rows, cols) -> (slot of each triplet, number of slots)` places the values
+        where the consumer wants them (`tegap.gap.newton`: straight into band storage); default:
+        one slot per unique (row, column) entry, `self.rows`, `self.cols`."""
         P = R.P
         if P.mobile:
             raise ValueError("no analytic Jacobian for a mobile ρ₂ (tegap.gap.density)")
@@ -264,13 +267,16 @@ class JacobianPlan:
         self._ncoef = nxt
         rows, cols = np.concatenate(R_), np.concatenate(C_)
         coef, didx, is_p = np.concatenate(K_), np.concatenate(I_), np.concatenate(Pp)
-        uniq_r, uniq_c, inv = _unique_entries(rows, cols, n)
-        nu = len(uniq_r)
-        # one matrix: rows [0, nu) the ∂F/∂y values, [nu, 2nu) the ∂F/∂ẏ values of the entries
+        if destination is None:
+            self.rows, self.cols, inv = _unique_entries(rows, cols, n)
+            nu = len(self.rows)
+        else:
+            inv, nu = destination(rows, cols)
+            self.rows = self.cols = None
+        # one matrix: rows [0, nu) the ∂F/∂y values, [nu, 2nu) the ∂F/∂ẏ values of the slots
         G = sp.csr_matrix((coef, (inv + nu * is_p, didx)), shape=(2 * nu, nxt))
         G.sum_duplicates()
         self.G, self._nu = G, nu
-        self.rows, self.cols = uniq_r, uniq_c
 
     # ------------------------------------------------------------------ evaluation
     def coefficients(self, t: float, y: np.ndarray, yp: np.ndarray) -> dict[str, np.ndarray]:
@@ -339,7 +345,8 @@ class JacobianPlan:
     def values(
         self, t: float, y: np.ndarray, yp: np.ndarray, sigma_L: float | None = None
     ) -> tuple[np.ndarray, np.ndarray]:
-        """(∂F/∂y values, ∂F/∂ẏ values) on (self.rows, self.cols); J = first + c_j·second.
+        """(∂F/∂y values, ∂F/∂ẏ values) per slot (default: on (self.rows, self.cols));
+        J = first + c_j·second.
 
         `sigma_L`: the wall stress at (t, y, ẏ) if known (only its sign enters, through ∂|W|/∂u);
         None evaluates the residual once."""
@@ -367,6 +374,8 @@ class JacobianPlan:
 
     def matrix(self, t: float, y: np.ndarray, yp: np.ndarray, cj: float) -> sp.csr_matrix:
         """J as a CSR matrix (duplicates summed)."""
+        if self.rows is None:
+            raise ValueError("this plan writes to a custom destination, not (row, column) entries")
         vy, vp = self.values(t, y, yp)
         return sp.csr_matrix((vy + cj * vp, (self.rows, self.cols)), shape=(self.n, self.n))
 

@@ -61,9 +61,8 @@ class BandNewton:
 
     def __init__(self, R: Residual) -> None:
         self.R = R
-        self.plan = p = JacobianPlan(R)
-        n = p.n
         lay = R.P.layout
+        n = lay.n
         is_acc = np.zeros(n, dtype=bool)
         for idx in lay.acc.values():
             is_acc[idx] = True
@@ -73,35 +72,15 @@ class BandNewton:
         red = np.full(n, -1, dtype=np.int64)
         red[cidx] = np.arange(len(cidx))
         red[aidx] = np.arange(len(aidx))
+        self.nc = len(cidx)
+        self._is_acc, self._red = is_acc, red
         self.cidx, self.aidx = cidx, aidx
         if np.array_equal(cidx, np.arange(len(cidx))):  # accumulators last: views, no gathers
             self.cidx = slice(0, len(cidx))
             self.aidx = slice(len(cidx), n)
-        rows, cols = p.rows, p.cols
-        ra, ca = is_acc[rows], is_acc[cols]
-        if np.any(~ra & ca):
-            raise AssertionError("a coupled row reads an energy accumulator")
-        self.selA = np.nonzero(~ra & ~ca)[0]
-        self.selC = np.nonzero(ra & ~ca)[0]
-        # the accumulator-accumulator block is c_j I (their ẏ); checked once in `setup`
-        self.selD = np.nonzero(ra & ca)[0]
-        rA, cA = red[rows[self.selA]], red[cols[self.selA]]
-        d = rA - cA
-        self.nc = nc = len(cidx)
-        na = n - nc
-        self.kl = int(max(d.max(), 0))
-        self.ku = int(max(-d.min(), 0))
-        self.ldab = self.kl + self.ku + 1
-        self.posA = (self.ku + d) + cA * self.ldab
-        # C in CSR with duplicates summed through a fixed position map
-        rC, cC = red[rows[self.selC]], red[cols[self.selC]]
-        key = rC * nc + cC
-        uniq, self.posC = np.unique(key, return_inverse=True)
-        self.C_indices = (uniq % nc).astype(np.int32)
-        self.C_indptr = np.searchsorted(uniq // nc, np.arange(na + 1)).astype(np.int32)
-        self.nCu = len(uniq)
-        self.By = np.zeros((self.ldab, nc), order="F")
-        self.Bp = np.zeros((self.ldab, nc), order="F")
+        self.plan = JacobianPlan(R, destination=self._destination)
+        nc = self.nc
+        self.By = self.Bp = None
         self.ab = np.zeros((2 * self.kl + self.ku + 1, nc), order="F")
         self._Jband = np.zeros((self.ldab, nc), order="F")
         self._Jband_cj = None
@@ -112,17 +91,42 @@ class BandNewton:
         self._last_jv = None
         self.stats = NewtonStats()
 
+    def _destination(self, rows: np.ndarray, cols: np.ndarray) -> tuple[np.ndarray, int]:
+        """Slots of the Jacobian's triplets: A's entries at their place in the (ldab, nc) Fortran band
+        array, then C's unique entries (CSR order), then the diagonal of the accumulator block."""
+        is_acc, red, nc = self._is_acc, self._red, self.nc
+        na = len(is_acc) - nc
+        ra, ca = is_acc[rows], is_acc[cols]
+        if np.any(~ra & ca):
+            raise AssertionError("a coupled row reads an energy accumulator")
+        A = ~ra & ~ca
+        Cm = ra & ~ca
+        Dm = ra & ca
+        if np.any(rows[Dm] != cols[Dm]):
+            raise AssertionError("the accumulator block of J is not diagonal")
+        rA, cA = red[rows[A]], red[cols[A]]
+        d = rA - cA
+        self.kl = int(max(d.max(), 0))
+        self.ku = int(max(-d.min(), 0))
+        self.ldab = self.kl + self.ku + 1
+        nA = self.ldab * nc
+        slot = np.empty(len(rows), dtype=np.int64)
+        slot[A] = (self.ku + d) + cA * self.ldab
+        uniq, invC = np.unique(red[rows[Cm]] * nc + red[cols[Cm]], return_inverse=True)
+        nC = len(uniq)
+        slot[Cm] = nA + invC
+        slot[Dm] = nA + nC + red[rows[Dm]]
+        self.C_indices = (uniq % nc).astype(np.int32)
+        self.C_indptr = np.searchsorted(uniq // nc, np.arange(na + 1)).astype(np.int32)
+        self._nA, self._nC = nA, nC
+        return slot, nA + nC + na
+
     @property
     def band(self) -> tuple[int, int]:
         """(lower, upper) half-bandwidth of the factored block A."""
         return self.kl, self.ku
 
-    def _band(self, vals: np.ndarray) -> np.ndarray:
-        flat = np.bincount(self.posA, vals, minlength=self.ldab * self.nc)
-        return flat.reshape(self.nc, self.ldab).T
-
-    def _csr(self, vals: np.ndarray) -> sp.csr_matrix:
-        data = np.bincount(self.posC, vals, minlength=self.nCu)
+    def _csr(self, data: np.ndarray) -> sp.csr_matrix:
         shape = (self.plan.n - self.nc, self.nc)
         return sp.csr_matrix((data, self.C_indices, self.C_indptr), shape=shape)
 
@@ -131,15 +135,15 @@ class BandNewton:
         """Evaluate ∂F/∂y, ∂F/∂ẏ at (t, y, ẏ) and factor A = ∂F/∂y + c_j ∂F/∂ẏ (dgbtrf)."""
         p = self.plan
         vy, vp = p.values(t, y, yp, sigma_L=self.R.last.get("sigma_L"))
+        nA, nC, nc, ld = self._nA, self._nC, self.nc, self.ldab
         if self.stats.jac_evals == 0:  # the structure the substitution relies on
-            dy, dp = vy[self.selD], vp[self.selD]
-            diag = p.rows[self.selD] == p.cols[self.selD]
-            if np.any(dy != 0) or np.any(dp[~diag] != 0) or np.any(dp[diag] != 1):
+            if np.any(vy[nA + nC :] != 0) or np.any(vp[nA + nC :] != 1):
                 raise AssertionError("the accumulator block of J is not c_j I")
-        self.By[:] = self._band(vy[self.selA])
-        self.Bp[:] = self._band(vp[self.selA])
-        self.Cy = self._csr(vy[self.selC])
-        self.Cp = self._csr(vp[self.selC])
+        # band views: the slots of A are already in (ldab, nc) Fortran order
+        self.By = vy[:nA].reshape(nc, ld).T
+        self.Bp = vp[:nA].reshape(nc, ld).T
+        self.Cy = self._csr(vy[nA : nA + nC])
+        self.Cp = self._csr(vp[nA : nA + nC])
         self._Jband_cj = None
         self.stats.jac_evals += 1
         self.factor(cj)

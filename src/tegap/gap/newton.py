@@ -97,25 +97,24 @@ class BandNewton:
         is_acc, red, nc = self._is_acc, self._red, self.nc
         na = len(is_acc) - nc
         ra, ca = is_acc[rows], is_acc[cols]
-        if np.any(~ra & ca):
+        if np.any(ca & ~ra):
             raise AssertionError("a coupled row reads an energy accumulator")
-        A = ~ra & ~ca
-        Cm = ra & ~ca
-        Dm = ra & ca
-        if np.any(rows[Dm] != cols[Dm]):
-            raise AssertionError("the accumulator block of J is not diagonal")
-        rA, cA = red[rows[A]], red[cols[A]]
-        d = rA - cA
-        self.kl = int(max(d.max(), 0))
-        self.ku = int(max(-d.min(), 0))
+        rr, cr = red[rows], red[cols]
+        A = ~ra
+        d = rr - cr
+        self.kl = int(max(np.max(d, where=A, initial=0), 0))
+        self.ku = int(max(-np.min(d, where=A, initial=0), 0))
         self.ldab = self.kl + self.ku + 1
         nA = self.ldab * nc
-        slot = np.empty(len(rows), dtype=np.int64)
-        slot[A] = (self.ku + d) + cA * self.ldab
-        uniq, invC = np.unique(red[rows[Cm]] * nc + red[cols[Cm]], return_inverse=True)
+        slot = (self.ku + d) + cr * self.ldab  # right for A's entries; C's and D's set below
+        Cm = np.flatnonzero(ra & ~ca)
+        Dm = np.flatnonzero(ra & ca)
+        if np.any(rows[Dm] != cols[Dm]):
+            raise AssertionError("the accumulator block of J is not diagonal")
+        uniq, invC = np.unique(rr[Cm] * nc + cr[Cm], return_inverse=True)
         nC = len(uniq)
         slot[Cm] = nA + invC
-        slot[Dm] = nA + nC + red[rows[Dm]]
+        slot[Dm] = nA + nC + rr[Dm]
         self.C_indices = (uniq % nc).astype(np.int32)
         self.C_indptr = np.searchsorted(uniq // nc, np.arange(na + 1)).astype(np.int32)
         self._nA, self._nC = nA, nC

@@ -4,8 +4,9 @@ Every non-constant block of J has the form Lᵀ diag(d) R: a fixed evaluation op
 quadrature points), a pointwise partial d = ∂f/∂u from `MaterialModel` / `tegap.model.strain`, and a
 fixed weighted transpose L (points → rows), e.g. the momentum row's ∂σ^e/∂ε block is
 ∫ (∂σ^e/∂ε) ψ ∂_yφ = dV_Tᵀ diag(s_e) E. `JacobianPlan` multiplies these products out *once* into
-triplets (row, column, coefficient, point): a Jacobian evaluation is then one gather-multiply of the
-pointwise partials and one `bincount` into LAPACK band storage — no sparse products, no re-assembly.
+triplets (row, column, coefficient, point) and pre-sums them per destination slot into one sparse
+matrix G: a Jacobian evaluation is then one concatenation of the pointwise partials d and one mat-vec
+G d — no sparse products, no re-assembly.
 
 Row replacements of the residual are part of the plan: Dirichlet rows (v(0), v(L) under rate control,
 prescribed θ) become unit rows; the wall power ∂_tW = Vσ(L) copies the v(L) row of the un-replaced
@@ -13,9 +14,10 @@ Jacobian (times −V), the wall heat flux ∂_tQ = ½A·(θ-row reaction) copies
 element energy accumulators get −∫_e ∂D/∂u (D_el = 2g(σ^eε + σ^e_11ε_d), D_m = βhθ, the lost heating
 2η(1−h)γ̇², the aging source s K′θ̇, the strain-diffusion power 2D_eKε·a_DGε).
 
-`jacobian(R, t, y, ẏ, c_j)` returns a scipy CSR matrix (checked against finite differences in the
-tests); `tegap.gap.newton` uses `JacobianPlan.band` for IDA's Newton matrix. A mobile ρ₂
-(`tegap.gap.density`) is not covered: IDA then uses its banded difference quotients.
+`jacobian(R, t, y, ẏ, c_j)` returns a scipy CSR matrix (slots = the unique entries; checked against
+finite differences in the tests); `tegap.gap.newton` gives the plan a destination map whose slots are
+the places in LAPACK band storage of IDA's Newton matrix. A mobile ρ₂ (`tegap.gap.density`) is not
+covered: IDA then uses its banded difference quotients.
 """
 
 from __future__ import annotations
@@ -206,7 +208,7 @@ class JacobianPlan:
                 offset[g.key] = D
                 keys.append(g.key)
                 D += g.npoints
-        self._keys, self._offset, self._nbase = keys, offset, D
+        self._keys = keys
         self._npoints = {g.key: g.npoints for g in groups if g.key is not None}
         didx = [
             np.zeros(len(g.rows), dtype=np.int64) if g.key is None else offset[g.key] + g.point
@@ -264,7 +266,6 @@ class JacobianPlan:
                 K_.append(np.array([P.wall_mass]))
                 I_.append(np.zeros(1, dtype=np.int64))
                 Pp.append(np.ones(1, dtype=bool))
-        self._ncoef = nxt
         rows, cols = np.concatenate(R_), np.concatenate(C_)
         coef, didx, is_p = np.concatenate(K_), np.concatenate(I_), np.concatenate(Pp)
         if destination is None:

@@ -8,9 +8,10 @@ through IDA's Krylov interface instead, where it is exact:
   step, a change of c_j by more than 25 %, a convergence failure): the triplet plan
   (`tegap.gap.jacobian.JacobianPlan`) writes ∂F/∂y and ∂F/∂ẏ into band storage, and LAPACK `dgbtrf`
   factors J at the current c_j;
-* preconditioner solve: `dgbtrs` with that factorisation;
-* Jacobian-vector product: two banded mat-vecs (`dgbmv`) of the stored ∂F/∂y and ∂F/∂ẏ at the
-  *current* c_j.
+* preconditioner solve: `dgbtrs` with that factorisation (the energy accumulators by substitution,
+  see `BandNewton`; GMRES's redundant second solve skipped, see `BandNewton.solve`);
+* Jacobian-vector product: one banded mat-vec (`dgbmv`) of the stored ∂F/∂y + c_j ∂F/∂ẏ at the
+  *current* c_j (the sum is kept while c_j repeats).
 
 GMRES with this preconditioner converges in one iteration while c_j is unchanged, and in two or three
 after a step-size change (the factorisation is then that of a nearby matrix); the Newton iteration is

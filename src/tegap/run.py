@@ -190,5 +190,13 @@ def _gap_restart_kwargs(case: Case, out: Path, resume: bool) -> dict:
                 "run without --resume or use another --out",
                 file=str(path),
             )
+        from tegap.gap.problem import build_problem, layout_signature
+
+        if (ck.meta or {}).get("layout") != layout_signature(build_problem(case)):
+            raise CaseError(
+                "the checkpoint's unknowns are laid out differently (written by another tegap "
+                "version); run without --resume or use another --out",
+                file=str(path),
+            )
         kwargs["restart"] = (ck.t, ck.y, ck.yp)
     return kwargs

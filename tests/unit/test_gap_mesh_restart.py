@@ -77,7 +77,8 @@ def test_restart_continues_the_run():
     case = _case()
     saved = {}
 
-    def checkpoint(t, y, yp):
+    def checkpoint(t, y, yp, meta):
+        assert len(meta["layout"]) == 16
         saved[round(t, 9)] = (t, y, yp)
 
     full = Recorder()

@@ -158,3 +158,29 @@ def test_resume_refuses_another_case(tmp_path, reference):
         timeout=120,
     )
     assert r.returncode == 2 and "different case" in r.stderr
+
+
+def test_resume_refuses_a_checkpoint_with_another_layout(tmp_path, reference):
+    """A state of the right length but another unknown layout (e.g. written by an older tegap, whose
+    energy accumulators sat inside the element blocks) is refused, not read as garbage."""
+    import shutil
+
+    import numpy as np
+
+    from tegap.io.checkpoint import read_checkpoint, write_checkpoint
+
+    out = tmp_path / "out"
+    shutil.copytree(reference, out)
+    ck = read_checkpoint(out / "checkpoint.npz")
+    assert len(ck.meta["layout"]) == 16  # the solver records it
+    meta = {k: v for k, v in ck.meta.items() if k != "layout"}  # as an older version wrote it
+    write_checkpoint(out / "checkpoint.npz", ck.t, np.roll(ck.y, 1), ck.yp, meta)
+    case = tmp_path / "case.yaml"
+    case.write_text(yaml.safe_dump(CASE))
+    r = subprocess.run(
+        [sys.executable, "-m", "tegap", "run", str(case), "--out", str(out), "--resume"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert r.returncode == 2 and "laid out differently" in r.stderr, r.stderr[-500:]

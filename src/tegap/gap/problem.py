@@ -8,6 +8,7 @@ profile with its K(ρ₂)/K and λ(ρ₂)/λ scales (`tegap.model.material.densi
 
 from __future__ import annotations
 
+import hashlib
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 
@@ -226,3 +227,18 @@ def build_problem(
         dbasis=db,
         dens=dens,
     )
+
+
+def layout_signature(P: GapProblem) -> str:
+    """A short hash of where every unknown sits in y (`tegap.gap.spaces.Layout`). Checkpoints record it;
+    `tegap.run` refuses to resume a state written with another layout (another tegap version, or a
+    discretisation that changed), which would otherwise be read as garbage of the right length."""
+    lay = P.layout
+    h = hashlib.sha1(f"n={lay.n};".encode())
+    parts = {"v": lay.v, "theta": lay.theta, "eps": lay.eps, "eps_d": lay.eps_d, "Q": lay.Q}
+    parts.update({f"acc:{k}": v for k, v in lay.acc.items()})
+    parts["glob"] = np.array([lay.glob[k] for k in sorted(lay.glob)])
+    for name, idx in parts.items():
+        h.update(name.encode())
+        h.update(np.asarray(idx, dtype=np.int64).tobytes())
+    return h.hexdigest()[:16]

@@ -17,14 +17,15 @@ from tegap.drive import output_times, segments
 from tegap.errors import RunFailure
 from tegap.gap.frames import columns_for, make_frame
 from tegap.gap.initial import initial_state
-from tegap.gap.problem import GapProblem, Sources, build_problem
+from tegap.gap.problem import GapProblem, Sources, build_problem, layout_signature
 from tegap.gap.residual import Residual
 from tegap.gap.stepper import Outcome, Stepper
 from tegap.results import Final, Observer, RunMeta
 
 log = logging.getLogger(__name__)
 
-Checkpoint = Callable[[float, np.ndarray, np.ndarray], None]
+# checkpoint(t, y, ẏ, meta): meta = {"layout": layout_signature(P)} (tegap.run stores and checks it)
+Checkpoint = Callable[[float, np.ndarray, np.ndarray, dict], None]
 
 
 def _legs(case, P: GapProblem, t_start: float | None):
@@ -78,8 +79,9 @@ def run_problem(
             frame.scalars["band_width"],
         )
         if checkpoint is not None:
-            checkpoint(float(t), y.copy(), yp.copy())
+            checkpoint(float(t), y.copy(), yp.copy(), {"layout": signature})
 
+    signature = layout_signature(P) if checkpoint is not None else None
     stepper = Stepper(P, R, analytic_jacobian=analytic_jacobian)
     if not legs:
         raise RunFailure("nothing to integrate after the restart time", t=t_start)
@@ -126,7 +128,7 @@ def solve(
 ) -> Final:
     """Run one case on the FE gap solver (see module docstring).
 
-    `checkpoint(t, y, ẏ)` is called at every output time; `restart=(t, y, ẏ)` continues from such a
+    `checkpoint(t, y, ẏ, meta)` is called at every output time (meta: the layout signature); `restart=(t, y, ẏ)` continues from such a
     state (frames after t only). `sources` is the manufactured-solution hook (tests).
     """
     P = build_problem(case, sources=sources)

@@ -90,3 +90,17 @@ def test_analytic_and_difference_quotient_newton_agree(order):
     assert a.stats["factorizations"] == a.stats["jac_evals"] >= 1
     assert a.stats["residual_calls"] == a.stats["rhs_evals"]
     assert "factorizations" not in d.stats
+
+
+def test_newton_work_per_step_on_the_banding_transient():
+    """Work counts, not times: with the exact Jacobian, modified Newton needs about one iteration per
+    step, Jacobians are re-evaluated only on step-size changes, and IDA makes no difference-quotient
+    residual calls (every residual it asks for is a Newton iteration or the initial-value solve)."""
+    case = bench_case("transient", 200, 1, rtol=1e-5, atol=1e-8)
+    fin, _ = run_problem(build_problem(case), Recorder())
+    st = fin.stats
+    assert st["rhs_evals"] == st["residual_calls"]
+    assert st["residual_calls"] <= 2 * st["steps"]
+    assert st["jac_evals"] <= st["steps"] / 3
+    # GMRES: at most a few preconditioner solves per Newton iteration
+    assert st["linear_iters"] <= 3 * st["residual_calls"]

@@ -70,6 +70,24 @@ CASES = {
         },
         "order": 2,
     },
+    "power-law-frozen-density-stress": {
+        "material": {
+            "relaxation": {"law": "power", "n": 1.0, "lambda": 4.0},
+            "density": {
+                "mode": "frozen",
+                "profile": {"type": "step", "y0": 1.1, "left": 1.0, "right": 0.5},
+                "K": {"law": "linear", "slope": 0.8},
+                "lambda1": {"law": "table", "values": {0.5: 6.0, 1.0: 4.0}},
+            },
+        },
+        "drive": {"control": "stress", "value": 0.3},
+    },
+    "herschel-bulkley-small-strain": {
+        "material": {
+            "corotational": False,
+            "relaxation": {"law": "herschel_bulkley", "lambda1": 3.0, "T0": 0.4, "n": 0.5},
+        },
+    },
     "quartic-small-strain-rho0": {
         "material": {
             "rho": 0.0,

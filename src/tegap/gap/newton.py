@@ -21,7 +21,6 @@ does not: Jacobian evaluations, factorisations, preconditioner solves and Jacobi
 
 from __future__ import annotations
 
-import logging
 from dataclasses import dataclass
 
 import numpy as np
@@ -32,8 +31,6 @@ from sksundae.ida import IDAJacTimes, IDAPrecond
 
 from tegap.gap.jacobian import JacobianPlan
 from tegap.gap.residual import Residual
-
-log = logging.getLogger(__name__)
 
 
 def _address(x: np.ndarray) -> int:

@@ -43,35 +43,53 @@ def test_solve_inverts_the_analytic_jacobian(name, rng):
 def test_jtimes_is_the_jacobian_at_any_cj(name, rng):
     P, B, _, (t, y, yp, r) = _setup(name, rng)
     v = rng.standard_normal(P.layout.n)
-    for cj in (13.0, 2.5):
+    for cj in (2.5, 40.0):  # not the factorised 13: the product is formed
         J = jacobian(B.R, t, y, yp, cj).toarray()
         Jv = np.zeros_like(v)
         B.jtimes(t, y, yp, r, v, Jv, cj)
         np.testing.assert_allclose(Jv, J @ v, rtol=1e-12, atol=1e-12 * np.abs(J).max())
+    assert B.stats.jtimes_deferred == 0
+
+
+@pytest.mark.parametrize("name", ["rate-P1-corot", "stress-P2-mass"])
+def test_solve_at_a_new_cj_refactors_from_the_stored_partials(name, rng):
+    """A solve at a c_j other than the factorised one is exact for J at that c_j (no Jacobian
+    re-evaluation: the stored ∂F/∂y, ∂F/∂ẏ are re-combined and factored)."""
+    P, B, _, (t, y, yp, r) = _setup(name, rng)
+    rv = rng.standard_normal(P.layout.n)
+    for cj in (13.0, 3.0, 3.0, 250.0):
+        zv = np.zeros_like(rv)
+        B.solve(t, y, yp, r, rv, zv, cj, 0.0)
+        J = jacobian(B.R, t, y, yp, cj).toarray()
+        assert np.linalg.norm(J @ zv - rv) <= 1e-10 * np.linalg.norm(rv) * np.linalg.cond(J) ** 0.5
+    assert B.stats.jac_evals == 1 and B.stats.factorizations == 3  # set-up at 13, then 3 and 250
 
 
 def test_second_gmres_solve_skipped_only_when_exact(rng):
-    """solve(J v → v's buffer) at the factorised c_j returns v untouched; at another c_j, or with
-    another output buffer, it is solved."""
+    """At the factorised c_j, J v is deferred and solve(J v → v's buffer) returns v untouched; at
+    another c_j, or with another output buffer, J v is formed and solved."""
     P, B, J, (t, y, yp, r) = _setup("rate-P1-corot", rng)
     v = rng.standard_normal(P.layout.n)
     Jv = np.zeros_like(v)
     B.jtimes(t, y, yp, r, v, Jv, 13.0)
+    assert B.stats.jtimes_deferred == 1
     v_before = v.copy()
     B.solve(t, y, yp, r, Jv, v, 13.0, 0.0)
     assert B.stats.solves_skipped == 1
     np.testing.assert_array_equal(v, v_before)
-    np.testing.assert_allclose(np.linalg.solve(J, Jv), v_before, rtol=1e-8, atol=1e-10)
-    # a different c_j: J ≠ P, so it must be solved
-    B.jtimes(t, y, yp, r, v, Jv, 7.0)
+    # same c_j but the output is not the J v input buffer: the deferred J v is formed, then solved
+    B.jtimes(t, y, yp, r, v, Jv, 13.0)
     z = np.zeros_like(v)
+    B.solve(t, y, yp, r, Jv, z, 13.0, 0.0)
+    assert B.stats.solves_skipped == 1 and B.stats.jtimes_deferred == 2
+    np.testing.assert_allclose(z, v_before, rtol=1e-8, atol=1e-8 * np.abs(v_before).max())
+    # a different c_j: J v is formed (J ≠ P there), and the solve re-factors at that c_j
+    J7 = jacobian(B.R, t, y, yp, 7.0).toarray()
+    B.jtimes(t, y, yp, r, v, Jv, 7.0)
+    np.testing.assert_allclose(Jv, J7 @ v, rtol=1e-12, atol=1e-12 * np.abs(J7).max())
     B.solve(t, y, yp, r, Jv, z, 7.0, 0.0)
     assert B.stats.solves_skipped == 1
-    # same c_j but the output is not the J v input buffer
-    B.jtimes(t, y, yp, r, v, Jv, 13.0)
-    B.solve(t, y, yp, r, Jv, z, 13.0, 0.0)
-    assert B.stats.solves_skipped == 1
-    np.testing.assert_allclose(J @ z, Jv, rtol=1e-8, atol=1e-10 * np.abs(Jv).max())
+    np.testing.assert_allclose(z, v_before, rtol=1e-8, atol=1e-8 * np.abs(v_before).max())
 
 
 @pytest.mark.parametrize("order", [1, 2])
@@ -87,7 +105,7 @@ def test_analytic_and_difference_quotient_newton_agree(order):
     a, d = out[True], out[False]
     assert abs(a.final["wall_stress"] - d.final["wall_stress"]) < 1e-5 * abs(d.final["wall_stress"])
     assert abs(a.energy["residual"]) < 1e-5
-    assert a.stats["factorizations"] == a.stats["jac_evals"] >= 1
+    assert a.stats["factorizations"] >= a.stats["jac_evals"] >= 1  # re-factored on c_j changes
     assert a.stats["residual_calls"] == a.stats["rhs_evals"]
     assert "factorizations" not in d.stats
 
@@ -102,5 +120,7 @@ def test_newton_work_per_step_on_the_banding_transient():
     assert st["rhs_evals"] == st["residual_calls"]
     assert st["residual_calls"] <= 2 * st["steps"]
     assert st["jac_evals"] <= st["steps"] / 3
-    # GMRES: at most a few preconditioner solves per Newton iteration
-    assert st["linear_iters"] <= 3 * st["residual_calls"]
+    # GMRES: the preconditioner follows c_j, so one linear iteration per Newton iteration: a solve
+    # of the residual and the skipped P⁻¹(J v) of the converged Krylov vector
+    assert st["linear_iters"] <= 2 * st["residual_calls"]
+    assert st["solves_skipped"] == st["jtimes"] == st["jtimes_deferred"]

@@ -9,14 +9,19 @@ through IDA's Krylov interface instead, where it is exact:
   (`tegap.gap.jacobian.JacobianPlan`) writes ∂F/∂y and ∂F/∂ẏ into band storage, and LAPACK `dgbtrf`
   factors J at the current c_j;
 * preconditioner solve: `dgbtrs` with that factorisation (the energy accumulators by substitution,
-  see `BandNewton`; GMRES's redundant second solve skipped, see `BandNewton.solve`);
-* Jacobian-vector product: one banded mat-vec (`dgbmv`) of the stored ∂F/∂y + c_j ∂F/∂ẏ at the
-  *current* c_j (the sum is kept while c_j repeats).
+  see `BandNewton`). When c_j has changed since the factorisation (a new step size without a set-up),
+  the stored ∂F/∂y + c_j ∂F/∂ẏ is re-factored first: `dgbtrf` costs about two `dgbtrs`, less than
+  the extra GMRES iterations a stale-c_j preconditioner needs (two or three, each a solve, a J v and
+  IDA's orthogonalisation over all unknowns);
+* Jacobian-vector product: one banded mat-vec (`dgbmv`) of the stored ∂F/∂y + c_j ∂F/∂ẏ — except at
+  the factorised c_j, where J = P and GMRES's next call, P⁻¹(J v), is v itself: the product is then
+  deferred and the solve skipped (`BandNewton.jtimes`, `BandNewton.solve`).
 
-GMRES with this preconditioner converges in one iteration while c_j is unchanged, and in two or three
-after a step-size change (the factorisation is then that of a nearby matrix); the Newton iteration is
-the modified Newton iteration of IDA's direct solvers. Counters (`stats`) expose what scikit-sundae
-does not: Jacobian evaluations, factorisations, preconditioner solves and Jacobian-vector products.
+So GMRES converges in one iteration, and each Newton iteration costs one banded solve; the Newton
+matrix is that of the latest set-up at the current c_j, exactly what IDA's direct solvers would use
+(there without their 2/(1 + c_j/c_j,old) correction, which an exact solve makes unnecessary).
+Counters (`stats`) expose what scikit-sundae does not: Jacobian evaluations, factorisations,
+preconditioner solves, skipped solves and Jacobian-vector products (formed or deferred).
 """
 
 from __future__ import annotations
@@ -46,6 +51,7 @@ class NewtonStats:
     psolves: int = 0
     solves_skipped: int = 0
     jtimes: int = 0
+    jtimes_deferred: int = 0
 
 
 class BandNewton:
@@ -87,6 +93,8 @@ class BandNewton:
         self.piv = None
         self.cj = None
         self._last_jv = None
+        self._deferred = None
+        self._Cj = None
         self.stats = NewtonStats()
 
     def _destination(self, rows: np.ndarray, cols: np.ndarray) -> tuple[np.ndarray, int]:
@@ -158,8 +166,11 @@ class BandNewton:
         # info > 0: exactly singular U (a zero pivot); the solve then returns inf/nan and IDA
         # reports a linear-solver failure, which the stepper turns into a located RunFailure
         self.lu, self.piv = lu, piv
+        # the accumulator rows' coupling at this c_j (Cy and Cp share one sparsity pattern)
+        self._Cj = self._csr(self.Cy.data + cj * self.Cp.data)
         self.cj = cj
         self._last_jv = None
+        self._deferred = None
         self.stats.factorizations += 1
 
     def solve(self, t, y, yp, res, rv, zv, cj, delta) -> None:
@@ -168,19 +179,41 @@ class BandNewton:
         GMRES's second solve of each linear iteration is P⁻¹(J v) with v the Krylov vector it just
         multiplied — and v sits in the output buffer already (SPGMR writes P⁻¹ A V_l into the
         buffer that held V_l). When c_j is the factorised one, J = P exactly and P⁻¹(J v) = v, so
-        that solve is skipped (`stats.solves_skipped`); any other call is solved."""
+        that solve is skipped (`stats.solves_skipped`). Any other call is solved, at the current c_j
+        (re-factored if it changed); a J v that `jtimes` deferred is formed first if this call is
+        not the skipped one after all."""
         if self._is_pv(rv, zv, cj):
+            self._deferred = None
             self.stats.solves_skipped += 1
             self.stats.psolves += 1
             return
+        if self._deferred is not None:
+            rv = self._form_deferred(rv)
+        if cj != self.cj:
+            self.factor(cj)
         zx, info = dgbtrs(self.lu, self.kl, self.ku, rv[self.cidx], self.piv)
         zv[self.cidx] = zx
-        ra = rv[self.aidx] - self.Cy @ zx - cj * (self.Cp @ zx)
+        ra = rv[self.aidx] - self._Cj @ zx
         zv[self.aidx] = ra / cj
         self.stats.psolves += 1
 
     def jtimes(self, t, y, yp, res, v, Jv, cj) -> None:
-        """J v = (∂F/∂y) v + c_j (∂F/∂ẏ) v from the stored blocks."""
+        """J v = (∂F/∂y) v + c_j (∂F/∂ẏ) v from the stored blocks.
+
+        At the factorised c_j the product is deferred: GMRES passes it straight to `solve`, which
+        returns v for it (P = J). A copy of v is kept, so `solve` can still form J v should the next
+        call not be that one."""
+        if cj == self.cj:
+            self._deferred = (_address(Jv), self._sample(Jv), v.copy(), cj)
+            self._last_jv = (_address(v), _address(Jv), cj, self._sample(v), self._sample(Jv))
+            self.stats.jtimes_deferred += 1
+            self.stats.jtimes += 1
+            return
+        self._product(v, Jv, cj)
+        self.stats.jtimes += 1
+        self._last_jv = (_address(v), _address(Jv), cj, self._sample(v), self._sample(Jv))
+
+    def _product(self, v: np.ndarray, Jv: np.ndarray, cj: float) -> None:
         nc, kl, ku = self.nc, self.kl, self.ku
         vx = v[self.cidx]
         if cj != self._Jband_cj:  # ∂F/∂y + c_j ∂F/∂ẏ, kept while c_j repeats (one mat-vec then)
@@ -189,8 +222,16 @@ class BandNewton:
             self._Jband_cj = cj
         Jv[self.cidx] = dgbmv(nc, nc, kl, ku, 1.0, self._Jband, vx)
         Jv[self.aidx] = self.Cy @ vx + cj * (self.Cp @ vx + v[self.aidx])
-        self.stats.jtimes += 1
-        self._last_jv = (_address(v), _address(Jv), cj, self._sample(v), self._sample(Jv))
+
+    def _form_deferred(self, rv: np.ndarray) -> np.ndarray:
+        """rv itself, or — when rv is the unwritten buffer of a deferred J v — that product."""
+        addr, sample, v, cj = self._deferred
+        self._deferred = None
+        if _address(rv) != addr or self._sample(rv) != sample:
+            return rv
+        Jv = np.empty_like(v)
+        self._product(v, Jv, cj)
+        return Jv
 
     @staticmethod
     def _sample(x: np.ndarray) -> tuple:

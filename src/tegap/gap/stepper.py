@@ -342,6 +342,7 @@ class Stepper:
                     "linear_iters": st.psolves,
                     "solves_skipped": st.solves_skipped,
                     "jtimes": st.jtimes,
+                    "jtimes_deferred": st.jtimes_deferred,
                 }
             )
         out.wall_time = _time.perf_counter() - t0_wall

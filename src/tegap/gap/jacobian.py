@@ -50,7 +50,13 @@ def product_triplets(L: sp.spmatrix, Rm: sp.spmatrix):
     crp = np.repeat(cr, cnt)
     ia = Lc.indptr[point] + k // np.maximum(crp, 1)
     jb = Rr.indptr[point] + k % np.maximum(crp, 1)
-    return Lc.indices[ia], Rr.indices[jb], Lc.data[ia] * Rr.data[jb], point
+    i32 = np.int32
+    return (
+        Lc.indices[ia].astype(i32, copy=False),
+        Rr.indices[jb].astype(i32, copy=False),
+        Lc.data[ia] * Rr.data[jb],
+        point.astype(i32),
+    )
 
 
 def _unique_entries(rows: np.ndarray, cols: np.ndarray, n: int, near: int = 64):
@@ -83,7 +89,7 @@ def _unique_entries(rows: np.ndarray, cols: np.ndarray, n: int, near: int = 64):
 def _const_triplets(A: sp.spmatrix):
     c = sp.coo_matrix(A)
     c.sum_duplicates()
-    return c.row, c.col, c.data
+    return c.row.astype(np.int32), c.col.astype(np.int32), c.data
 
 
 def _d(x) -> sp.dia_matrix:
@@ -199,7 +205,9 @@ class JacobianPlan:
             prod("-sd_y", Ssd, Pi @ P.ops.Adg)
 
         # ---- one coefficient vector d = [1, partials in key order, runtime copies]; every triplet is
-        # coef·d[index], so J's values are two sparse mat-vecs G_y d, G_ẏ d (duplicates pre-summed)
+        # coef·d[index], so J's values are two sparse mat-vecs G_y d, G_ẏ d (duplicates pre-summed).
+        # The triplets run to 10⁷ at 10⁵ elements: int32 indices and one concatenation per array
+        # (the row copies and unit rows are gathered from the groups first).
         keys: list[str] = []
         offset: dict[str, int] = {}
         D = 1
@@ -210,72 +218,101 @@ class JacobianPlan:
                 D += g.npoints
         self._keys = keys
         self._npoints = {g.key: g.npoints for g in groups if g.key is not None}
-        didx = [
-            np.zeros(len(g.rows), dtype=np.int64) if g.key is None else offset[g.key] + g.point
-            for g in groups
-        ]
-        part = [np.full(len(g.rows), g.part == "yp") for g in groups]
-        rows = np.concatenate([g.rows for g in groups]).astype(np.int64)
-        cols = np.concatenate([g.cols for g in groups]).astype(np.int64)
-        coef = np.concatenate([g.coef for g in groups])
-        didx = np.concatenate(didx)
-        is_p = np.concatenate(part)
-        n_j0 = sum(len(g.rows) for g in groups[:n0])
 
         # ---- row replacements (Dirichlet rows → unit rows) and row copies (wall work and heat)
         replaced = np.zeros(n, dtype=bool)
         units = [R.v0] + ([R.vL] if P.control == "rate" else []) + [i for i, _, _ in R.theta_dir]
         replaced[units] = True
         gl = lay.glob
-        in_j0 = np.arange(len(rows)) < n_j0
-        copies = []  # (triplet indices into the J0 part, target row, name of the runtime factor)
+        copies = []  # (source row of the un-replaced J0, target row, name of the runtime factor)
         if P.control == "rate":
-            s_vL = np.nonzero(in_j0 & (rows == R.vL))[0]
-            copies += [(s_vL, gl["work"], "-V"), (s_vL, gl["work_abs"], "-|V|")]
-        for i, _, name in R.theta_dir:
-            copies.append((np.nonzero(in_j0 & (rows == i))[0], gl[name], "-A/2"))
-        # replaced rows keep their entries with coefficient 0 (cheaper than dropping them); the
-        # copies below read the un-replaced coefficients
-        coef0 = coef
-        coef = np.where(replaced[rows], 0.0, coef)
-        R_ = [rows, np.array(units, dtype=np.int64)]
-        C_ = [cols, np.array(units, dtype=np.int64)]
-        K_ = [coef, np.ones(len(units))]
-        I_ = [didx, np.zeros(len(units), dtype=np.int64)]
-        Pp = [is_p, np.zeros(len(units), dtype=bool)]
+            copies += [(R.vL, gl["work"], "-V"), (R.vL, gl["work_abs"], "-|V|")]
+        copies += [(i, gl[name], "-A/2") for i, _, name in R.theta_dir]
+
+        def didx_of(g: _Group) -> np.ndarray:
+            if g.key is None:
+                return np.zeros(len(g.rows), dtype=np.int32)
+            return (offset[g.key] + g.point).astype(np.int32, copy=False)
+
+        R_, C_, K_, I_ = [], [], [], []
+        yp_ranges = []  # [start, end) of the ∂F/∂ẏ triplets in the concatenation
+        tail: list[tuple] = []  # (rows, cols, coef, didx, is_yp) of the unit rows and copies
+        copy_src = {src: [] for src, _, _ in copies}  # J0 triplets of each copied row
+        start = 0
+        for k, g in enumerate(groups):
+            didx = didx_of(g)
+            coef = g.coef
+            if k < n0:  # J0: the copies read the un-replaced coefficients; replaced rows → 0
+                for src in copy_src:
+                    sel = np.flatnonzero(g.rows == src)
+                    copy_src[src].append((g.cols[sel], coef[sel], didx[sel], g.part == "yp"))
+                hit = replaced[g.rows]
+                if hit.any():  # they keep their entries with coefficient 0 (cheaper than dropping)
+                    coef = np.where(hit, 0.0, coef)
+            R_.append(g.rows)
+            C_.append(g.cols)
+            K_.append(coef)
+            I_.append(didx)
+            if g.part == "yp":
+                yp_ranges.append((start, start + len(g.rows)))
+            start += len(g.rows)
+        u = np.array(units, dtype=np.int32)
+        tail.append((u, u, np.ones(len(u)), np.zeros(len(u), dtype=np.int32), False))
         nxt = D
         self._copies = []
-        for sel, target, fac in copies:
-            R_.append(np.full(len(sel), target, dtype=np.int64))
-            C_.append(cols[sel])
-            K_.append(coef0[sel])
-            I_.append(nxt + np.arange(len(sel)))
-            Pp.append(is_p[sel])
-            self._copies.append((didx[sel], fac))
-            nxt += len(sel)
+        for src, target, fac in copies:
+            for cols_s, coef_s, didx_s, is_yp in copy_src[src]:
+                m = len(cols_s)
+                tail.append(
+                    (
+                        np.full(m, target, dtype=np.int32),
+                        cols_s,
+                        coef_s,
+                        (nxt + np.arange(m)).astype(np.int32),
+                        is_yp,
+                    )
+                )
+                self._copies.append((didx_s, fac))
+                nxt += m
         if P.control == "stress":  # ∂_tW = V(L)Σ: −Σ and −sign(W')Σ at (W, V(L)), (|W|, V(L))
-            R_.append(np.array([gl["work"], gl["work_abs"]], dtype=np.int64))
-            C_.append(np.array([R.vL, R.vL], dtype=np.int64))
-            K_.append(np.ones(2))
-            I_.append(np.array([nxt, nxt + 1]))
-            Pp.append(np.zeros(2, dtype=bool))
+            w = np.array([gl["work"], gl["work_abs"]], dtype=np.int32)
+            tail.append(
+                (
+                    w,
+                    np.full(2, R.vL, dtype=np.int32),
+                    np.ones(2),
+                    np.array([nxt, nxt + 1], dtype=np.int32),
+                    False,
+                )
+            )
             nxt += 2
             if P.wall_mass > 0:  # m_w ∂_tV on the v(L) row
-                R_.append(np.array([R.vL], dtype=np.int64))
-                C_.append(np.array([R.vL], dtype=np.int64))
-                K_.append(np.array([P.wall_mass]))
-                I_.append(np.zeros(1, dtype=np.int64))
-                Pp.append(np.ones(1, dtype=bool))
+                vl = np.array([R.vL], dtype=np.int32)
+                tail.append((vl, vl, np.array([P.wall_mass]), np.zeros(1, dtype=np.int32), True))
+        for r_, c_, k_, i_, is_yp in tail:
+            if is_yp:
+                yp_ranges.append((start, start + len(r_)))
+            start += len(r_)
+            R_.append(r_)
+            C_.append(c_)
+            K_.append(k_)
+            I_.append(i_)
         rows, cols = np.concatenate(R_), np.concatenate(C_)
-        coef, didx, is_p = np.concatenate(K_), np.concatenate(I_), np.concatenate(Pp)
+        del R_, C_
         if destination is None:
             self.rows, self.cols, inv = _unique_entries(rows, cols, n)
             nu = len(self.rows)
         else:
             inv, nu = destination(rows, cols)
             self.rows = self.cols = None
+        del rows, cols
         # one matrix: rows [0, nu) the ∂F/∂y values, [nu, 2nu) the ∂F/∂ẏ values of the slots
-        G = sp.csr_matrix((coef, (inv + nu * is_p, didx)), shape=(2 * nu, nxt))
+        if max(2 * nu, nxt) >= 2**31:
+            raise ValueError(f"{n} unknowns: too many for the int32 Jacobian plan")
+        inv = inv.astype(np.int32, copy=False)
+        for a, b in yp_ranges:
+            inv[a:b] += nu
+        G = sp.csr_matrix((np.concatenate(K_), (inv, np.concatenate(I_))), shape=(2 * nu, nxt))
         G.sum_duplicates()
         self.G, self._nu = G, nu
 

@@ -73,7 +73,7 @@ class BandNewton:
         is_acc[list(lay.glob.values())] = True
         cidx = np.nonzero(~is_acc)[0]
         aidx = np.nonzero(is_acc)[0]
-        red = np.full(n, -1, dtype=np.int64)
+        red = np.full(n, -1, dtype=np.int32)
         red[cidx] = np.arange(len(cidx))
         red[aidx] = np.arange(len(aidx))
         self.nc = len(cidx)
@@ -117,7 +117,7 @@ class BandNewton:
         Dm = np.flatnonzero(ra & ca)
         if np.any(rows[Dm] != cols[Dm]):
             raise AssertionError("the accumulator block of J is not diagonal")
-        uniq, invC = np.unique(rr[Cm] * nc + cr[Cm], return_inverse=True)
+        uniq, invC = np.unique(rr[Cm].astype(np.int64) * nc + cr[Cm], return_inverse=True)
         nC = len(uniq)
         slot[Cm] = nA + invC
         slot[Dm] = nA + nC + rr[Dm]

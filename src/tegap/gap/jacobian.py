@@ -388,6 +388,18 @@ class JacobianPlan:
 
         `sigma_L`: the wall stress at (t, y, ẏ) if known (only its sign enters, through ∂|W|/∂u);
         None evaluates the residual once."""
+        vals = self.G @ self.coefficient_vector(t, y, yp, sigma_L)
+        return vals[: self._nu], vals[self._nu :]
+
+    @property
+    def n_slots(self) -> int:
+        """Number of destination slots (G has 2·n_slots rows: ∂F/∂y, then ∂F/∂ẏ)."""
+        return self._nu
+
+    def coefficient_vector(
+        self, t: float, y: np.ndarray, yp: np.ndarray, sigma_L: float | None = None
+    ) -> np.ndarray:
+        """d with J's slot values = G d (see `values`)."""
         R, P = self.R, self.P
         c = self.coefficients(t, y, yp)
         parts = [np.ones(1)]
@@ -406,9 +418,7 @@ class JacobianPlan:
         extra = [factor[f] * base[idx] for idx, f in self._copies]
         if P.control == "stress":
             extra.append(np.array([-drive, -sgn * drive]))
-        dvec = np.concatenate([base, *extra]) if extra else base
-        vals = self.G @ dvec
-        return vals[: self._nu], vals[self._nu :]
+        return np.concatenate([base, *extra]) if extra else base
 
     def matrix(self, t: float, y: np.ndarray, yp: np.ndarray, cj: float) -> sp.csr_matrix:
         """J as a CSR matrix (duplicates summed)."""

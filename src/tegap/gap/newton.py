@@ -84,7 +84,8 @@ class BandNewton:
             self.aidx = slice(len(cidx), n)
         self.plan = JacobianPlan(R, destination=self._destination)
         nc = self.nc
-        self.By = self.Bp = None
+        self._split_plan()
+        self.By = None
         self.ab = np.zeros((2 * self.kl + self.ku + 1, nc), order="F")
         self._Jband = np.zeros((self.ldab, nc), order="F")
         self._Jband_cj = None
@@ -126,6 +127,23 @@ class BandNewton:
         self._nA, self._nC = nA, nC
         return slot, nA + nC + na
 
+    def _split_plan(self) -> None:
+        """∂F/∂y fills every band slot; ∂F/∂ẏ (mass matrix, ε's identity, the accumulators' c_j I)
+        only a few: keep its nonzero rows of G, and where they go in the band and in C."""
+        G, nu = self.plan.G, self.plan.n_slots
+        self._Gy = G[:nu]
+        Gp = G[nu:]
+        p = np.flatnonzero(np.diff(Gp.indptr))
+        self._Gp = Gp[p]
+        nA, nC, ld = self._nA, self._nC, self.ldab
+        inA, inC = p < nA, (p >= nA) & (p < nA + nC)
+        self._p_inA, self._p_inC = inA, inC
+        self._p_band = p[inA]  # slot in the (ldab, nc) Fortran band = flat index
+        col, row = np.divmod(p[inA], ld)
+        self._p_ab = (self.kl + row) + col * (2 * self.kl + self.ku + 1)  # flat index in ab
+        self._p_C = p[inC] - nA
+        self._p_D = p[p >= nA + nC] - nA - nC
+
     @property
     def band(self) -> tuple[int, int]:
         """(lower, upper) half-bandwidth of the factored block A."""
@@ -138,17 +156,22 @@ class BandNewton:
     # --------------------------------------------------------------- IDA callbacks
     def setup(self, t, y, yp, res, cj) -> None:
         """Evaluate ∂F/∂y, ∂F/∂ẏ at (t, y, ẏ) and factor A = ∂F/∂y + c_j ∂F/∂ẏ (dgbtrf)."""
-        p = self.plan
-        vy, vp = p.values(t, y, yp, sigma_L=self.R.last.get("sigma_L"))
+        d = self.plan.coefficient_vector(t, y, yp, sigma_L=self.R.last.get("sigma_L"))
+        vy = self._Gy @ d
+        vp = self._Gp @ d  # the nonzero ∂F/∂ẏ slots only
         nA, nC, nc, ld = self._nA, self._nC, self.nc, self.ldab
         if self.stats.jac_evals == 0:  # the structure the substitution relies on
-            if np.any(vy[nA + nC :] != 0) or np.any(vp[nA + nC :] != 1):
+            na = len(vy) - nA - nC
+            vD = vp[~(self._p_inA | self._p_inC)]
+            if np.any(vy[nA + nC :] != 0) or len(self._p_D) != na or np.any(vD != 1):
                 raise AssertionError("the accumulator block of J is not c_j I")
-        # band views: the slots of A are already in (ldab, nc) Fortran order
+        # band view: the slots of A are already in (ldab, nc) Fortran order
         self.By = vy[:nA].reshape(nc, ld).T
-        self.Bp = vp[:nA].reshape(nc, ld).T
+        self._bp = vp[self._p_inA]  # ∂F/∂ẏ at the band slots self._p_band / self._p_ab
         self.Cy = self._csr(vy[nA : nA + nC])
-        self.Cp = self._csr(vp[nA : nA + nC])
+        cp = np.zeros(nC)
+        cp[self._p_C] = vp[self._p_inC]
+        self.Cp = self._csr(cp)
         self._Jband_cj = None
         self.stats.jac_evals += 1
         self.factor(cj)
@@ -158,8 +181,8 @@ class BandNewton:
         kl = self.kl
         ab = self.ab
         ab[:kl] = 0.0
-        np.multiply(self.Bp, cj, out=ab[kl:])
-        ab[kl:] += self.By
+        ab[kl:] = self.By
+        ab.reshape(-1, order="F")[self._p_ab] += cj * self._bp  # a view: ab is Fortran-ordered
         lu, piv, info = dgbtrf(ab, kl, self.ku, overwrite_ab=1)
         if info < 0:
             raise ValueError(f"dgbtrf: illegal argument {-info}")
@@ -191,8 +214,11 @@ class BandNewton:
             rv = self._form_deferred(rv)
         if cj != self.cj:
             self.factor(cj)
-        zx, info = dgbtrs(self.lu, self.kl, self.ku, rv[self.cidx], self.piv)
-        zv[self.cidx] = zx
+        b = zv[self.cidx]  # a view in the accumulators-last layout: solved in place
+        b[...] = rv[self.cidx]
+        zx, info = dgbtrs(self.lu, self.kl, self.ku, b, self.piv, overwrite_b=1)
+        if zx is not b or not isinstance(self.cidx, slice):
+            zv[self.cidx] = zx
         ra = rv[self.aidx] - self._Cj @ zx
         zv[self.aidx] = ra / cj
         self.stats.psolves += 1
@@ -217,8 +243,8 @@ class BandNewton:
         nc, kl, ku = self.nc, self.kl, self.ku
         vx = v[self.cidx]
         if cj != self._Jband_cj:  # ∂F/∂y + c_j ∂F/∂ẏ, kept while c_j repeats (one mat-vec then)
-            np.multiply(self.Bp, cj, out=self._Jband)
-            self._Jband += self.By
+            self._Jband[:] = self.By
+            self._Jband.reshape(-1, order="F")[self._p_band] += cj * self._bp
             self._Jband_cj = cj
         Jv[self.cidx] = dgbmv(nc, nc, kl, ku, 1.0, self._Jband, vx)
         Jv[self.aidx] = self.Cy @ vx + cj * (self.Cp @ vx + v[self.aidx])

@@ -124,3 +124,22 @@ def test_newton_work_per_step_on_the_banding_transient():
     # of the residual and the skipped P⁻¹(J v) of the converged Krylov vector
     assert st["linear_iters"] <= 2 * st["residual_calls"]
     assert st["solves_skipped"] == st["jtimes"] == st["jtimes_deferred"]
+
+
+def test_deferred_product_with_an_uninitialised_output_buffer(rng):
+    """IDA's Krylov buffers hold whatever memory held (NaN included): a deferred J v must still be
+    recognised by the solve that follows, and a solve of another vector must not read the buffer's
+    old content. (Found as a rare IDA failure at t = 0 when the NaN bit patterns compared unequal.)"""
+    P, B, J, (t, y, yp, r) = _setup("rate-P2-corot", rng)
+    v = rng.standard_normal(P.layout.n)
+    v_before = v.copy()
+    Jv = np.full_like(v, np.nan)
+    B.jtimes(t, y, yp, r, v, Jv, 13.0)
+    B.solve(t, y, yp, r, Jv, v, 13.0, 0.0)
+    assert B.stats.solves_skipped == 1
+    np.testing.assert_array_equal(v, v_before)
+    Jv[:] = np.nan
+    B.jtimes(t, y, yp, r, v, Jv, 13.0)
+    z = np.full_like(v, np.nan)
+    B.solve(t, y, yp, r, Jv, z, 13.0, 0.0)  # not the skipped call: J v is formed and solved
+    np.testing.assert_allclose(z, v_before, rtol=1e-8, atol=1e-8 * np.abs(v_before).max())

@@ -230,6 +230,9 @@ class BandNewton:
         returns v for it (P = J). A copy of v is kept, so `solve` can still form J v should the next
         call not be that one."""
         if cj == self.cj:
+            # the buffer is not left as it was (uninitialised memory, NaN possibly): it holds v
+            # until `solve` consumes it — never read as J v
+            Jv[...] = v
             self._deferred = (_address(Jv), self._sample(Jv), v.copy(), cj)
             self._last_jv = (_address(v), _address(Jv), cj, self._sample(v), self._sample(Jv))
             self.stats.jtimes_deferred += 1
@@ -260,9 +263,10 @@ class BandNewton:
         return Jv
 
     @staticmethod
-    def _sample(x: np.ndarray) -> tuple:
+    def _sample(x: np.ndarray) -> bytes:
+        """Four entries, bit for bit (a NaN compares equal to itself)."""
         m = len(x)
-        return (float(x[0]), float(x[m // 3]), float(x[(2 * m) // 3]), float(x[-1]))
+        return x[[0, m // 3, (2 * m) // 3, m - 1]].tobytes()
 
     def _is_pv(self, rv, zv, cj) -> bool:
         """True when (rv, zv) are the (J v, v) buffers of the latest J v, unchanged, at the

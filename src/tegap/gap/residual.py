@@ -83,13 +83,19 @@ class Residual:
         self._fwd = sp.vstack(fwd).tocsr()
         bwd = [P.ops.M, P.ops.K, q.dV_T, -q.E_T] + ([-q.Ed_T] if self.corot else [])
         self._bwd = sp.hstack(bwd + [-qn.T_T]).tocsr()
+        self._buf = np.zeros(self._bwd.shape[1])  # reused by every evaluation
         self.last: dict = {}  # wall diagnostics of the latest evaluation (sigma_L)
         self.calls = 0  # residual evaluations requested by IDA (one per Newton iteration)
 
     # ------------------------------------------------------------------ pieces
-    def modified_rates(self, t: float, yp: np.ndarray) -> np.ndarray:
-        """ẏ with the Dirichlet rows' rates taken from the drive (v(0): 0, v(L): V′(t), θ: 0)."""
-        ypm = np.array(yp, dtype=float, copy=True)
+    def modified_rates(self, t: float, yp: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        """ẏ with the Dirichlet rows' rates taken from the drive (v(0): 0, v(L): V′(t), θ: 0);
+        written into `out` if given."""
+        if out is None:
+            ypm = np.array(yp, dtype=float, copy=True)
+        else:
+            ypm = out
+            ypm[...] = yp
         ypm[self.v0] = 0.0
         if self.P.control == "rate":
             ypm[self.vL] = self.P.drive.rate(t)
@@ -132,7 +138,10 @@ class Residual:
         q, m, lay = P.quad, P.model, P.layout
         if not np.isfinite(y).all():
             raise FieldError(int(np.argmin(np.isfinite(y))), t)
-        ypm = self.modified_rates(t, yp)
+        n = lay.n
+        buf = self._buf  # the stacked vector [ẏ, y, σ^e, ε-rates, (ε_d-rates,) θ-reaction]
+        ypm = self.modified_rates(t, yp, out=buf[:n])
+        buf[n : 2 * n] = y
         sq = P.scales(q, y)
         f, gdn, thn = self.fields(y, sq)
         gd, th, e, ed, st, g = f["gd"], f["th"], f["e"], f["ed"], f["st"], f["g"]
@@ -146,8 +155,11 @@ class Residual:
             rd = rd + s.get("eps_d", 0.0)
             if "theta" in s:
                 reac = reac + P.sources(t, qn.y)["theta"]
-        parts = [ypm, y, st["sig"], re] + ([rd] if self.corot else []) + [reac]
-        r = self._bwd @ np.concatenate(parts)
+        o = 2 * n
+        for part in [st["sig"], re] + ([rd] if self.corot else []) + [reac]:
+            buf[o : o + len(part)] = part
+            o += len(part)
+        r = self._bwd @ buf
         if s is not None and "v" in s:
             r -= q.V_T @ s["v"]
         mu2 = None

@@ -16,7 +16,8 @@ Protocol (one process, one run, so every ratio compares like with like on the sa
 
 Counts. tegap (analytic Jacobian, `tegap.gap.newton`): Newton iterations = residual evaluations made by
 IDA (one per iteration, consistent initial values included), Jacobian evaluations = preconditioner set-ups
-(one `dgbtrf` each); no difference-quotient residuals. With IDA's difference-quotient band Jacobian (a
+(one `dgbtrf` each; a changed c_j between set-ups re-factors the stored partials, counted in
+`extra["factorizations"]`); no difference-quotient residuals. With IDA's difference-quotient band Jacobian (a
 mobile ρ₂) each Jacobian costs ml + mu + 1 residuals, counted into `res_evals`. scipy BDF's `nfev` counts
 one f per Newton iteration; the peer counts every rhs call itself (FD Jacobian columns included).
 """

@@ -9,7 +9,8 @@ Protocol (one process, one run, so every ratio compares like with like on the sa
 2. **Timing.** Median wall time over `repeats` runs (fewer at the largest N), counts from the last run.
 3. **Limit.** `dgbsv` (LAPACK banded LU + solve) of the system tegap's Newton iteration factors — the
    coupled block of v, θ, ε (, ε_d) with its half-bandwidths (`tegap.gap.newton.BandNewton`; the energy
-   accumulators are substituted, not factored) — median of repeats, × tegap's Newton iterations.
+   accumulators are substituted, not factored) — median of `LIMIT_REPEATS` calls, timed once per
+   system and shared by both problems, × tegap's Newton iterations.
 4. **What is timed.** tegap: `tegap.gap.solve` whole (mesh, operators, Jacobian plan, integration,
    final frame); the peer: its integration (its grid and sparsity set-up excluded). The comparison is
    therefore conservative for tegap.
@@ -48,6 +49,18 @@ log = logging.getLogger(__name__)
 REF_RTOL = 1e-9
 RTOL_LADDER = (1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 3e-6, 1e-6, 1e-7, 1e-8, 1e-9)
 ATOL_FACTOR = 1e-3  # atol = rtol·ATOL_FACTOR (θ, strains; the peer's v gets rtol·V)
+
+
+# dgbsv is timed once per system (n, kl, ku) in a run, the median of LIMIT_REPEATS calls, and shared by
+# both problems: its median over 7 calls moved by up to 60 % between the transient and the stationary
+# rows of one run (the same system) on the shared machine.
+LIMIT_REPEATS = 21
+
+
+@functools.cache
+def dgbsv_s(n: int, kl: int, ku: int) -> float:
+    """Median seconds of one `dgbsv` of an n-unknown (kl, ku) band system (cached per run)."""
+    return limit.time_dgbsv(n, kl, ku, repeats=LIMIT_REPEATS)
 
 
 def gap_available() -> bool:
@@ -265,7 +278,7 @@ def benchmark(
                     ml, mu = last.band
                     # the system tegap factors: the coupled block (accumulators are substituted)
                     n_lu = int(last.extra.get("newton_n", last.n_dof))
-                    t_lu = limit.time_dgbsv(n_lu, ml, mu, repeats=7 if N < 1e5 else 3)
+                    t_lu = dgbsv_s(n_lu, ml, mu)
                     lim = Run(
                         last.probe,
                         t_lu * last.newton,
@@ -277,7 +290,9 @@ def benchmark(
                         last.band,
                         {"dgbsv_s": t_lu},
                     )
-                    r = _row(pb, N, order, "limit", rt, t_lu * last.newton, lim, None, 7)
+                    r = _row(
+                        pb, N, order, "limit", rt, t_lu * last.newton, lim, None, LIMIT_REPEATS
+                    )
                     r["dgbsv_s"] = t_lu
                     rows.append(r)
     ratio_peer: dict[str, float] = {}

@@ -233,7 +233,7 @@ class BandNewton:
             # the buffer is not left as it was (uninitialised memory, NaN possibly): it holds v
             # until `solve` consumes it — never read as J v
             Jv[...] = v
-            self._deferred = (_address(Jv), self._sample(Jv), v.copy(), cj)
+            self._deferred = (_address(Jv), v.copy(), cj)
             self._last_jv = (_address(v), _address(Jv), cj, self._sample(v), self._sample(Jv))
             self.stats.jtimes_deferred += 1
             self.stats.jtimes += 1
@@ -253,10 +253,11 @@ class BandNewton:
         Jv[self.aidx] = self.Cy @ vx + cj * (self.Cp @ vx + v[self.aidx])
 
     def _form_deferred(self, rv: np.ndarray) -> np.ndarray:
-        """rv itself, or — when rv is the unwritten buffer of a deferred J v — that product."""
-        addr, sample, v, cj = self._deferred
+        """rv itself, or — when rv is the buffer of a deferred J v, still holding v — that product.
+        (Off GMRES's path, so compared whole rather than by samples.)"""
+        addr, v, cj = self._deferred
         self._deferred = None
-        if _address(rv) != addr or self._sample(rv) != sample:
+        if _address(rv) != addr or not np.array_equal(rv, v, equal_nan=True):
             return rv
         Jv = np.empty_like(v)
         self._product(v, Jv, cj)

@@ -179,8 +179,7 @@ class BandNewton:
     def factor(self, cj: float) -> None:
         """LU of the stored coupled block at c_j."""
         kl = self.kl
-        ab = self.ab
-        ab[:kl] = 0.0
+        ab = self.ab  # rows [0, kl) hold the previous fill-in: dgbtrf need not have them set
         ab[kl:] = self.By
         ab.reshape(-1, order="F")[self._p_ab] += cj * self._bp  # a view: ab is Fortran-ordered
         lu, piv, info = dgbtrf(ab, kl, self.ku, overwrite_ab=1)

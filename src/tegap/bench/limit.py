@@ -25,6 +25,11 @@ def banded_system(n: int, kl: int, ku: int, seed: int = 0) -> tuple[np.ndarray, 
 
 def time_dgbsv(n: int, kl: int, ku: int, repeats: int = 7) -> float:
     """Median wall time (s) of one `dgbsv` (banded LU with partial pivoting + one solve)."""
+    return statistics.median(dgbsv_times(n, kl, ku, repeats))
+
+
+def dgbsv_times(n: int, kl: int, ku: int, repeats: int = 7) -> list[float]:
+    """Wall times (s) of `repeats` calls of `dgbsv` on the same system (fresh copies each)."""
     ab0, b0 = banded_system(n, kl, ku)
     times = []
     for _ in range(max(1, repeats)):
@@ -35,4 +40,4 @@ def time_dgbsv(n: int, kl: int, ku: int, repeats: int = 7) -> float:
         times.append(time.perf_counter() - t0)
         if info != 0:
             raise RuntimeError(f"dgbsv info = {info}")
-    return statistics.median(times)
+    return times

@@ -9,8 +9,9 @@ Protocol (one process, one run, so every ratio compares like with like on the sa
 2. **Timing.** Median wall time over `repeats` runs (fewer at the largest N), counts from the last run.
 3. **Limit.** `dgbsv` (LAPACK banded LU + solve) of the system tegap's Newton iteration factors — the
    coupled block of v, θ, ε (, ε_d) with its half-bandwidths (`tegap.gap.newton.BandNewton`; the energy
-   accumulators are substituted, not factored) — median of `LIMIT_REPEATS` calls, timed once per
-   system and shared by both problems, × tegap's Newton iterations.
+   accumulators are substituted, not factored) — `LIMIT_REPEATS` calls timed right after each tegap
+   timing of that system, the median of all of them in the run (both problems), × tegap's Newton
+   iterations.
 4. **What is timed.** tegap: `tegap.gap.solve` whole (mesh, operators, Jacobian plan, integration,
    final frame); the peer: its integration (its grid and sparsity set-up excluded). The comparison is
    therefore conservative for tegap.
@@ -51,16 +52,22 @@ RTOL_LADDER = (1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 3e-6, 1e-6, 1e-7, 1e-8, 1e-9)
 ATOL_FACTOR = 1e-3  # atol = rtol·ATOL_FACTOR (θ, strains; the peer's v gets rtol·V)
 
 
-# dgbsv is timed once per system (n, kl, ku) in a run, the median of LIMIT_REPEATS calls, and shared by
-# both problems: its median over 7 calls moved by up to 60 % between the transient and the stationary
-# rows of one run (the same system) on the shared machine.
-LIMIT_REPEATS = 21
+# The limit's dgbsv is sampled right after every tegap timing of its system (LIMIT_REPEATS calls), and
+# each limit row uses the median of all samples of that system in the run: a median of 7 calls taken at
+# one moment moved by up to 60 % between the transient and the stationary rows of one run (the same
+# system) on the shared machine, and a median of 21 taken once by 2.3-3.9 ms between runs.
+LIMIT_REPEATS = 11
 
 
-@functools.cache
-def dgbsv_s(n: int, kl: int, ku: int) -> float:
-    """Median seconds of one `dgbsv` of an n-unknown (kl, ku) band system (cached per run)."""
-    return limit.time_dgbsv(n, kl, ku, repeats=LIMIT_REPEATS)
+def _limit_rows(rows: list[dict], pending: list[tuple], samples: dict) -> None:
+    """Fill in the limit rows (placeholders in `rows`) from the pooled dgbsv samples."""
+    for index, (pb, N, order, rt, last, key) in pending:
+        t_lu = statistics.median(samples[key])
+        n_lu = key[0]
+        lim = Run(last.probe, t_lu * last.newton, last.newton, last.newton, 0, 0, n_lu, last.band)
+        r = _row(pb, N, order, "limit", rt, t_lu * last.newton, lim, None, len(samples[key]))
+        r["dgbsv_s"] = t_lu
+        rows[index] = r
 
 
 def gap_available() -> bool:
@@ -257,6 +264,8 @@ def benchmark(
     max_n = max_n or {}
     solvers = [("peer", 1)] + ([("tegap", o) for o in orders] if with_tegap else [])
     rows: list[dict] = []
+    pending: list[tuple] = []  # limit rows waiting for the pooled dgbsv median
+    samples: dict[tuple, list[float]] = {}  # (n, kl, ku) → dgbsv seconds
     calib: dict[str, Any] = {}
     for pb in problems:
         for solver, order in solvers:
@@ -277,24 +286,11 @@ def benchmark(
                 if solver == "tegap":
                     ml, mu = last.band
                     # the system tegap factors: the coupled block (accumulators are substituted)
-                    n_lu = int(last.extra.get("newton_n", last.n_dof))
-                    t_lu = dgbsv_s(n_lu, ml, mu)
-                    lim = Run(
-                        last.probe,
-                        t_lu * last.newton,
-                        last.newton,
-                        last.newton,
-                        0,
-                        0,
-                        n_lu,
-                        last.band,
-                        {"dgbsv_s": t_lu},
-                    )
-                    r = _row(
-                        pb, N, order, "limit", rt, t_lu * last.newton, lim, None, LIMIT_REPEATS
-                    )
-                    r["dgbsv_s"] = t_lu
-                    rows.append(r)
+                    key = (int(last.extra.get("newton_n", last.n_dof)), ml, mu)
+                    samples.setdefault(key, []).extend(limit.dgbsv_times(*key, LIMIT_REPEATS))
+                    pending.append((len(rows), (pb, N, order, rt, last, key)))
+                    rows.append({})  # filled in by _limit_rows once every sample is in
+    _limit_rows(rows, pending, samples)
     ratio_peer: dict[str, float] = {}
     ratio_limit: dict[str, float] = {}
     expo: dict[str, float] = {}

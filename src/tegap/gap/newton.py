@@ -233,11 +233,9 @@ class BandNewton:
             # until `solve` consumes it — never read as J v
             Jv[...] = v
             self._deferred = (_address(Jv), v.copy(), cj)
-            self._last_jv = (_address(v), _address(Jv), cj, self._sample(v), self._sample(Jv))
             self.stats.jtimes_deferred += 1
-            self.stats.jtimes += 1
-            return
-        self._product(v, Jv, cj)
+        else:
+            self._product(v, Jv, cj)
         self.stats.jtimes += 1
         self._last_jv = (_address(v), _address(Jv), cj, self._sample(v), self._sample(Jv))
 

@@ -11,7 +11,7 @@ G d — no sparse products, no re-assembly.
 Row replacements of the residual are part of the plan: Dirichlet rows (v(0), v(L) under rate control,
 prescribed θ) become unit rows; the wall power ∂_tW = Vσ(L) copies the v(L) row of the un-replaced
 Jacobian (times −V), the wall heat flux ∂_tQ = ½A·(θ-row reaction) copies the θ row (times −½A);
-element energy accumulators get −∫_e ∂D/∂u (D_el = 2g(σ^eε + σ^e_11ε_d), D_m = βhθ, the lost heating
+energy accumulators get −∫ ∂D/∂u (D_el = 2g(σ^eε + σ^e_11ε_d), D_m = βhθ, the lost heating
 2η(1−h)γ̇², the aging source s K′θ̇, the strain-diffusion power 2D_eKε·a_DGε).
 
 `jacobian(R, t, y, ẏ, c_j)` returns a scipy CSR matrix (slots = the unique entries; checked against
@@ -166,13 +166,14 @@ class JacobianPlan:
         prod("-re_gd", qn.T_T, hdVn)
         n0 = len(groups)
 
-        # ---- element accumulators: −∫_e ∂D/∂u, rows = the accumulator of the element
+        # ---- energy accumulators: −∫_e ∂D/∂u, rows = the accumulator of the element (or of the gap)
         ne = P.mesh.n_elements
-        elem_q = np.repeat(np.arange(ne), q.nq)
-        elem_n = np.repeat(np.arange(ne), qn.nq)
+        na = ne if lay.acc_per_element else 1
+        elem_q = np.repeat(np.arange(ne) if lay.acc_per_element else np.zeros(ne, int), q.nq)
+        elem_n = np.repeat(np.arange(ne) if lay.acc_per_element else np.zeros(ne, int), qn.nq)
 
         def S(ps_w, elem, name):
-            Se = sp.csr_matrix((ps_w, (elem, np.arange(len(elem)))), shape=(ne, len(elem)))
+            Se = sp.csr_matrix((ps_w, (elem, np.arange(len(elem)))), shape=(na, len(elem)))
             return _rows_to(Se, lay.acc[name], n)
 
         Sq = S(q.w, elem_q, "dissipated_elastic")
@@ -197,7 +198,7 @@ class JacobianPlan:
             k = len(i)
             Ssd = _rows_to(
                 sp.csr_matrix((np.ones(k), (np.arange(k), np.arange(k))), shape=(k, k)),
-                lay.acc["dissipated_strain_diffusion"][R.sd_owner],
+                lay.acc["dissipated_strain_diffusion"][R.sd_slot],
                 n,
             )
             Pi = sp.csr_matrix((np.ones(k), (np.arange(k), i)), shape=(k, n))

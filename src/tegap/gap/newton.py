@@ -38,6 +38,18 @@ from tegap.gap.jacobian import JacobianPlan
 from tegap.gap.residual import Residual
 
 
+def _number(keys: np.ndarray, n_keys: int) -> tuple[np.ndarray, np.ndarray]:
+    """(sorted unique keys, index of each key among them), as `np.unique(..., return_inverse=True)`;
+    by marking a table when the key space is small (one accumulator per term: a few rows of C, its
+    10⁶-odd triplets then need no sort)."""
+    if n_keys > 8 * len(keys) + 1024:
+        return np.unique(keys, return_inverse=True)
+    mark = np.zeros(n_keys, dtype=bool)
+    mark[keys] = True
+    number = np.cumsum(mark, dtype=np.int64) - 1
+    return np.flatnonzero(mark), number[keys]
+
+
 def _address(x: np.ndarray) -> int:
     return x.__array_interface__["data"][0]
 
@@ -57,7 +69,7 @@ class NewtonStats:
 class BandNewton:
     """Exact banded preconditioner + analytic Jacobian-vector product for IDA's GMRES.
 
-    The energy accumulators (element dissipation integrals, wall work and heat) are outputs: no other
+    The energy accumulators (dissipation integrals, wall work and heat) are outputs: no other
     row reads them, so in the order (coupled x, accumulators a) the Newton matrix is block lower
     triangular, J = [[A, 0], [C, c_j I]]. Only A (v, θ, ε, ε_d: 3/5 of the P1 unknowns, half the
     bandwidth) is factored; the accumulators follow by substitution, z_a = (r_a − C z_x)/c_j.
@@ -118,7 +130,7 @@ class BandNewton:
         Dm = np.flatnonzero(ra & ca)
         if np.any(rows[Dm] != cols[Dm]):
             raise AssertionError("the accumulator block of J is not diagonal")
-        uniq, invC = np.unique(rr[Cm].astype(np.int64) * nc + cr[Cm], return_inverse=True)
+        uniq, invC = _number(rr[Cm].astype(np.int64) * nc + cr[Cm], na * nc)
         nC = len(uniq)
         slot[Cm] = nA + invC
         slot[Dm] = nA + nC + rr[Dm]

@@ -11,7 +11,8 @@ The wall stress σ(L) is the consistent reaction (the v(L) row before it is repl
 power balance holds to round-off. Energy accumulators (MODEL.md §2.7, docs/ARCHITECTURE.md):
 The θ mass and reaction use the point set `P.nodal` (P1: the Gauss quadrature, consistent mass; P2: the
 Gauss–Lobatto points, lumped mass, see `tegap.gap.spaces.lobatto`), and so do E_m and the meso terms. Accumulators:
-    ∂_t q_e = ∫_e D (per element and term),  ∂_t W = V σ(L),  ∂_t Q_wall = ½A · (θ-row reaction).
+    ∂_t q = ∫ D per term (over each element for IDA's banded difference quotients, over the gap
+    for the analytic Newton),  ∂_t W = V σ(L),  ∂_t Q_wall = ½A · (θ-row reaction).
 All pointwise physics comes from `MaterialModel` at the quadrature points.
 A mobile ρ₂ (`tegap.gap.density`) adds the cumulative-mass rows ∫∂_tQ φ + M∫μ₂∂_yφ = 0 with
 Q(0) = 0, Q(L) = mass, evaluates K(ρ₂), λ(ρ₂) from the current ρ₂ = ∂_yQ (`P.scales`), and adds
@@ -72,6 +73,8 @@ class Residual:
             owner = np.concatenate([owner, owner[: len(lay.eps_d)]])
             Kel = P.model.K * P.quad.per_element(P.sq.K) / P.mesh.h
             self.sd_idx, self.sd_owner, self.sd_K = idx, owner, Kel[owner]
+            # the accumulator each term feeds: its element's, or the one of the gap
+            self.sd_slot = owner if lay.acc_per_element else np.zeros_like(owner)
         self.q_dir = [P.dens.q0, P.dens.qL] if P.mobile else []
         # stacked operators: one mat-vec to the points, one back to the rows (docs: module docstring)
         q, qn = P.quad, P.nodal
@@ -181,27 +184,28 @@ class Residual:
             fluxes[name] = self.half_A * float(r[i])
             r[i] = y[i] - val
 
-        # energy accumulators
+        # energy accumulators: ∂_t q = ∫_e D per element, or ∫ D over the gap (Layout.acc_per_element)
         diss = m.dissipation(e, ed, th, gd, sq.K, sq.lam, stress=st, g=g)
         acc = lay.acc
-        r[acc["dissipated_elastic"]] = yp[acc["dissipated_elastic"]] - q.per_element(
-            diss["elastic"]
-        )
+        pe = lay.acc_per_element
+
+        def rate_of(name, value):
+            idx = acc[name]
+            r[idx] = yp[idx] - value
+
+        rate_of("dissipated_elastic", q.accumulate(diss["elastic"], pe))
         dn = diss if self._nodal_is_quad else m.meso_dissipation(thn, gdn)
-        r[acc["dissipated_meso"]] = yp[acc["dissipated_meso"]] - qn.per_element(dn["meso"])
+        rate_of("dissipated_meso", qn.accumulate(dn["meso"], pe))
         if "heating_lost" in acc:
-            r[acc["heating_lost"]] = yp[acc["heating_lost"]] - qn.per_element(dn["heating_lost"])
+            rate_of("heating_lost", qn.accumulate(dn["heating_lost"], pe))
         if "aging_source" in acc:
             src = m.aging_source(e, ed, th, q.T @ ypm, sq.K)
-            r[acc["aging_source"]] = yp[acc["aging_source"]] - q.per_element(src)
+            rate_of("aging_source", q.accumulate(src, pe))
         if "dissipated_strain_diffusion" in acc:
-            r[acc["dissipated_strain_diffusion"]] = yp[
-                acc["dissipated_strain_diffusion"]
-            ] - self.strain_diffusion_power(y)
+            rate_of("dissipated_strain_diffusion", self.strain_diffusion_power(y))
         if "dissipated_density" in acc:
-            r[acc["dissipated_density"]] = yp[
-                acc["dissipated_density"]
-            ] - density.dissipation_per_element(P, mu2, ypm)
+            per = density.dissipation_per_element(P, mu2, ypm)
+            rate_of("dissipated_density", per if pe else float(np.sum(per)))
         gl = lay.glob
         r[gl["work"]] = yp[gl["work"]] - power
         r[gl["work_abs"]] = yp[gl["work_abs"]] - abs(power)
@@ -212,7 +216,8 @@ class Residual:
         return r, {"sigma_L": sigma_L, "power": power, "drive": drive, **fluxes}
 
     def strain_diffusion_power(self, y: np.ndarray) -> np.ndarray:
-        """Per element 2D_e Σ_i K_i ε_i (a_DG ε)_i: the power of +D_e∂²ε against σ^e (K per element)."""
+        """2D_e Σ_i K_i ε_i (a_DG ε)_i per accumulator (element, or the gap): the power of +D_e∂²ε
+        against σ^e (K per element)."""
         ae = self.P.ops.Adg @ y
         i = self.sd_idx
         K = self.sd_K
@@ -220,7 +225,9 @@ class Residual:
             P = self.P
             K = (P.model.K * P.quad.per_element(P.scales(P.quad, y).K) / P.mesh.h)[self.sd_owner]
         contrib = 2.0 * self.D_e * K * y[i] * ae[i]
-        return np.bincount(self.sd_owner, contrib, minlength=self.P.mesh.n_elements)
+        return np.bincount(
+            self.sd_slot, contrib, minlength=len(self.P.layout.acc["dissipated_strain_diffusion"])
+        )
 
     def __call__(self, t: float, y: np.ndarray, yp: np.ndarray, res: np.ndarray) -> None:
         r, _ = self.evaluate(t, y, yp)

@@ -66,7 +66,8 @@ class Layout:
 
     `v`, `theta`: global index of each scikit-fem dof of the P_k basis (skfem order);
     `eps`, `eps_d`: the same for the DG basis (`eps_d` empty in small strain);
-    `acc[name]`: one accumulator per element; `glob[name]`: wall/global scalars;
+    `acc[name]`: the energy accumulator of term `name` — one per element (`acc_per_element`) or one
+    for the whole gap; `glob[name]`: wall/global scalars;
     `pos`, `field`: position in the gap and field name of every unknown (error messages);
     `v_nodes`, `theta_nodes`: global indices of v and θ at the mesh vertices, in y order.
     """
@@ -84,6 +85,7 @@ class Layout:
     theta_nodes: np.ndarray
     Q: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
     Q_nodes: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+    acc_per_element: bool = True
 
     @property
     def v_lower(self) -> int:
@@ -107,10 +109,13 @@ def build_layout(
 
     `mobile`: add the cumulative mass Q ∈ P_k of a mobile ρ₂ (`tegap.gap.density`), ranked after the
     other unknowns at each position (a frozen-ρ₂ layout is unchanged).
-    `accumulators_last`: the energy accumulators (still one per element and term) and the wall
-    scalars after all field unknowns instead of in their element's block. The analytic Newton
-    (`tegap.gap.newton`) substitutes them rather than factoring them, so they need not sit in the
-    band, and the factored block is then one contiguous slice."""
+    `accumulators_last`: one energy accumulator per term (the gap integral), placed with the wall
+    scalars after all field unknowns, instead of one per element and term in its element's block.
+    The analytic Newton (`tegap.gap.newton`) substitutes them rather than factoring them, so they
+    need not sit in the band, and the factored block is then one contiguous slice; IDA's banded
+    difference quotients (a mobile ρ₂) need each element's accumulators inside the band.
+    Measured (10⁵ P1 elements, banding transient): the per-element accumulators were 2/5 of IDA's
+    unknowns, and IDA's vector operations over them cost more than the whole Newton solve's dgbtrs."""
     nodes = gmesh.nodes
     mid = gmesh.midpoints
     L = gmesh.L
@@ -158,13 +163,14 @@ def build_layout(
 
     end = L * (1 + 1e-12) + 1.0  # after every field unknown
     for k, name in enumerate(acc_names):
-        if accumulators_last:  # equal keys: lexsort keeps the element order
-            keys_pos.append(np.full(ne, end))
-            keys_rank.append(np.full(ne, 10 + k))
+        if accumulators_last:
+            keys_pos.append(np.array([end]))
+            keys_rank.append(np.array([10 + k]))
+            tags.append(("acc:" + name, 1))
         else:
             keys_pos.append(mid)
             keys_rank.append(np.full(ne, _RANK["acc"] + k))
-        tags.append(("acc:" + name, ne))
+            tags.append(("acc:" + name, ne))
 
     for k, name in enumerate(GLOBAL_LOWER):
         keys_pos.append(np.array([end if accumulators_last else -1.0 - 1e-9 * (k + 1)]))
@@ -205,6 +211,7 @@ def build_layout(
         theta_nodes=out["theta"][:nv],
         Q=out.get("Q", np.zeros(0, dtype=int)),
         Q_nodes=out["Q"][:nv] if "Q" in out else np.zeros(0, dtype=int),
+        acc_per_element=not accumulators_last,
     )
 
 
@@ -266,6 +273,15 @@ class PointSet:
         for k in range(1, self.nq):
             out += fw[:, k]
         return out
+
+    def integral(self, f: np.ndarray) -> float:
+        """∫ f dy over the gap (f at the points)."""
+        return float(np.dot(f, self.w))
+
+    def accumulate(self, f: np.ndarray, per_element: bool) -> np.ndarray | float:
+        """∫_e f per element, or ∫ f over the gap: the rate of an energy accumulator
+        (`Layout.acc_per_element`)."""
+        return self.per_element(f) if per_element else self.integral(f)
 
 
 def point_set(

@@ -32,6 +32,7 @@ from tegap.model import elasticity
 log = logging.getLogger(__name__)
 
 ROOT_RETURN = 2
+QUADRATURE_ATOL = 1e30  # an absolute tolerance that takes an unknown out of IDA's error test
 FIELD_NAMES = {
     "theta": "T_m",
     "v": "v",
@@ -117,6 +118,12 @@ def atol_vector(P: GapProblem) -> np.ndarray:
     γ̇ = (σ − Kε)/η, so δv ~ (LK/η)·δε ≫ atol) failed step after step: 11 828 steps, 22 285 Jacobians,
     176 s; with atol·V on v: 743 steps, 45 Jacobians, 0.7 s, the same wall stress to 5e-9 relative and
     an energy residual of 3.6e-8.
+
+    The energy bookkeeping (one accumulator per term, wall work and heat: `field == "energy"`) is
+    left out of the error test (`QUADRATURE_ATOL`), as IDAS leaves out quadratures by default: no
+    other unknown reads them, so they only follow the steps the fields choose, integrated at the same
+    order. In the error test, a gap integral of 10² – 10³ (energy units) at rtol 1e-10 asked for a
+    local error the sum's own round-off exceeds (the stationary band with BDF order 5 failed).
     """
     tm = P.case.time
     a = np.full(P.layout.n, tm.atol)
@@ -129,6 +136,8 @@ def atol_vector(P: GapProblem) -> np.ndarray:
     if not np.isfinite(v_ref) or v_ref <= 0:
         v_ref = 1.0
     a[P.layout.field == "v"] *= v_ref
+    if not P.layout.acc_per_element:
+        a[P.layout.field == "energy"] = QUADRATURE_ATOL
     return a
 
 

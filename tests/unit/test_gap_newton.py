@@ -143,3 +143,27 @@ def test_deferred_product_with_an_uninitialised_output_buffer(rng):
     z = np.full_like(v, np.nan)
     B.solve(t, y, yp, r, Jv, z, 13.0, 0.0)  # not the skipped call: J v is formed and solved
     np.testing.assert_allclose(z, v_before, rtol=1e-8, atol=1e-8 * np.abs(v_before).max())
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_in_place_slot_map_equals_the_general_one(name, monkeypatch):
+    """The accumulators-last slot map (in place, no gathers) places every triplet where the general
+    map does, with the same band and the same C pattern."""
+    seen = {}
+    fast = BandNewton._destination_last
+
+    def spy(self, rows, cols):
+        seen["rc"] = (rows.copy(), cols.copy())
+        return fast(self, rows, cols)
+
+    monkeypatch.setattr(BandNewton, "_destination_last", spy)
+    B = BandNewton(Residual(build_problem(_case(**CASES[name]))))
+    assert isinstance(B.cidx, slice) and "rc" in seen  # the fast map is the one used
+    rows, cols = seen["rc"]
+    slot_fast, nu_fast = fast(B, rows.copy(), cols.copy())
+    got = (B.kl, B.ku, B.C_indices.copy(), B.C_indptr.copy())
+    slot_gen, nu_gen = B._destination_general(rows, cols)
+    assert nu_fast == nu_gen and (B.kl, B.ku) == got[:2]
+    np.testing.assert_array_equal(slot_fast, slot_gen)
+    np.testing.assert_array_equal(B.C_indices, got[2])
+    np.testing.assert_array_equal(B.C_indptr, got[3])

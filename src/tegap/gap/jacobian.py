@@ -4,9 +4,9 @@ Every non-constant block of J has the form Lᵀ diag(d) R: a fixed evaluation op
 quadrature points), a pointwise partial d = ∂f/∂u from `MaterialModel` / `tegap.model.strain`, and a
 fixed weighted transpose L (points → rows), e.g. the momentum row's ∂σ^e/∂ε block is
 ∫ (∂σ^e/∂ε) ψ ∂_yφ = dV_Tᵀ diag(s_e) E. `JacobianPlan` multiplies these products out *once* into
-triplets (row, column, coefficient, point) and pre-sums them per destination slot into one sparse
-matrix G: a Jacobian evaluation is then one concatenation of the pointwise partials d and one mat-vec
-G d — no sparse products, no re-assembly.
+triplets (row, column, coefficient, point) and stores them per destination slot in two sparse
+matrices Gy, Gp (∂F/∂y, ∂F/∂ẏ): a Jacobian evaluation is then one concatenation of the pointwise
+partials d and two mat-vecs — no sparse products, no re-assembly.
 
 Row replacements of the residual are part of the plan: Dirichlet rows (v(0), v(L) under rate control,
 prescribed θ) become unit rows; the wall power ∂_tW = Vσ(L) copies the v(L) row of the un-replaced
@@ -84,6 +84,23 @@ def _unique_entries(rows: np.ndarray, cols: np.ndarray, n: int, near: int = 64):
     cu = np.concatenate([band_u // ld, far_u % n])
     ru = np.concatenate([band_u % ld - ku + band_u // ld, far_u // n])
     return ru, cu, inv
+
+
+def _csc(pieces: list[tuple], n_rows: int, n_cols: int) -> sp.csc_matrix:
+    """The matrix of the triplets (rows, values, columns) of `pieces`, built column by column:
+    the columns are non-decreasing across the pieces in the plan's order, so no sort is needed
+    (checked; sorted stably otherwise). Duplicate entries are kept: a product sums them."""
+    if not pieces:
+        return sp.csc_matrix((n_rows, n_cols))
+    rows = np.concatenate([p[0] for p in pieces])
+    vals = np.concatenate([p[1] for p in pieces])
+    cols = np.concatenate([p[2] for p in pieces])
+    if len(cols) > 1 and np.any(cols[1:] < cols[:-1]):
+        order = np.argsort(cols, kind="stable")
+        rows, vals, cols = rows[order], vals[order], cols[order]
+    indptr = np.zeros(n_cols + 1, dtype=np.int64)
+    np.cumsum(np.bincount(cols, minlength=n_cols), out=indptr[1:])
+    return sp.csc_matrix((vals, rows, indptr), shape=(n_rows, n_cols))
 
 
 def _const_triplets(A: sp.spmatrix):
@@ -206,7 +223,7 @@ class JacobianPlan:
             prod("-sd_y", Ssd, Pi @ P.ops.Adg)
 
         # ---- one coefficient vector d = [1, partials in key order, runtime copies]; every triplet is
-        # coef·d[index], so J's values are two sparse mat-vecs G_y d, G_ẏ d (duplicates pre-summed).
+        # coef·d[index], so J's values are two sparse mat-vecs Gy d, Gp d.
         # The triplets run to 10⁷ at 10⁵ elements: int32 indices and one concatenation per array
         # (the row copies and unit rows are gathered from the groups first).
         keys: list[str] = []
@@ -235,11 +252,13 @@ class JacobianPlan:
                 return np.zeros(len(g.rows), dtype=np.int32)
             return (offset[g.key] + g.point).astype(np.int32, copy=False)
 
-        R_, C_, K_, I_ = [], [], [], []
-        yp_ranges = []  # [start, end) of the ∂F/∂ẏ triplets in the concatenation
-        tail: list[tuple] = []  # (rows, cols, coef, didx, is_yp) of the unit rows and copies
+        # chunks (rows, cols, coef, didx, is_yp), ordered so that within each part the coefficient
+        # indices never decrease: the constant ones (index 0) first, the runtime copies last. Gy and Gp
+        # are then built column by column with no sort (`_csc`).
+        lead: list[tuple] = []  # index 0: constant matrices, unit rows, the wall mass
+        body: list[tuple] = []  # the pointwise partials, in offset order
+        tail: list[tuple] = []  # the row copies (wall work and heat) and the stress-control entries
         copy_src = {src: [] for src, _, _ in copies}  # J0 triplets of each copied row
-        start = 0
         for k, g in enumerate(groups):
             didx = didx_of(g)
             coef = g.coef
@@ -250,15 +269,9 @@ class JacobianPlan:
                 hit = replaced[g.rows]
                 if hit.any():  # they keep their entries with coefficient 0 (cheaper than dropping)
                     coef = np.where(hit, 0.0, coef)
-            R_.append(g.rows)
-            C_.append(g.cols)
-            K_.append(coef)
-            I_.append(didx)
-            if g.part == "yp":
-                yp_ranges.append((start, start + len(g.rows)))
-            start += len(g.rows)
+            (lead if g.key is None else body).append((g.rows, g.cols, coef, didx, g.part == "yp"))
         u = np.array(units, dtype=np.int32)
-        tail.append((u, u, np.ones(len(u)), np.zeros(len(u), dtype=np.int32), False))
+        lead.append((u, u, np.ones(len(u)), np.zeros(len(u), dtype=np.int32), False))
         nxt = D
         self._copies = []
         for src, target, fac in copies:
@@ -289,17 +302,11 @@ class JacobianPlan:
             nxt += 2
             if P.wall_mass > 0:  # m_w ∂_tV on the v(L) row
                 vl = np.array([R.vL], dtype=np.int32)
-                tail.append((vl, vl, np.array([P.wall_mass]), np.zeros(1, dtype=np.int32), True))
-        for r_, c_, k_, i_, is_yp in tail:
-            if is_yp:
-                yp_ranges.append((start, start + len(r_)))
-            start += len(r_)
-            R_.append(r_)
-            C_.append(c_)
-            K_.append(k_)
-            I_.append(i_)
-        rows, cols = np.concatenate(R_), np.concatenate(C_)
-        del R_, C_
+                lead.append((vl, vl, np.array([P.wall_mass]), np.zeros(1, dtype=np.int32), True))
+        chunks = lead + body + tail
+        del lead, body, tail
+        rows = np.concatenate([c[0] for c in chunks])
+        cols = np.concatenate([c[1] for c in chunks])
         if destination is None:
             self.rows, self.cols, inv = _unique_entries(rows, cols, n)
             nu = len(self.rows)
@@ -307,15 +314,18 @@ class JacobianPlan:
             inv, nu = destination(rows, cols)
             self.rows = self.cols = None
         del rows, cols
-        # one matrix: rows [0, nu) the ∂F/∂y values, [nu, 2nu) the ∂F/∂ẏ values of the slots
-        if max(2 * nu, nxt) >= 2**31:
+        if max(nu, nxt) >= 2**31:
             raise ValueError(f"{n} unknowns: too many for the int32 Jacobian plan")
         inv = inv.astype(np.int32, copy=False)
-        for a, b in yp_ranges:
-            inv[a:b] += nu
-        G = sp.csr_matrix((np.concatenate(K_), (inv, np.concatenate(I_))), shape=(2 * nu, nxt))
-        G.sum_duplicates()
-        self.G, self._nu = G, nu
+        parts: dict[bool, list] = {False: [], True: []}
+        start = 0
+        for _, _, coef, didx, is_yp in chunks:
+            parts[is_yp].append((inv[start : start + len(coef)], coef, didx))
+            start += len(coef)
+        del chunks, inv
+        # ∂F/∂y and ∂F/∂ẏ values of the slots: Gy d, Gp d (duplicates summed by the products)
+        self.Gy, self.Gp = _csc(parts[False], nu, nxt), _csc(parts[True], nu, nxt)
+        self._nu = nu
 
     # ------------------------------------------------------------------ evaluation
     def coefficients(self, t: float, y: np.ndarray, yp: np.ndarray) -> dict[str, np.ndarray]:
@@ -389,18 +399,18 @@ class JacobianPlan:
 
         `sigma_L`: the wall stress at (t, y, ẏ) if known (only its sign enters, through ∂|W|/∂u);
         None evaluates the residual once."""
-        vals = self.G @ self.coefficient_vector(t, y, yp, sigma_L)
-        return vals[: self._nu], vals[self._nu :]
+        d = self.coefficient_vector(t, y, yp, sigma_L)
+        return self.Gy @ d, self.Gp @ d
 
     @property
     def n_slots(self) -> int:
-        """Number of destination slots (G has 2·n_slots rows: ∂F/∂y, then ∂F/∂ẏ)."""
+        """Number of destination slots (the rows of Gy and Gp)."""
         return self._nu
 
     def coefficient_vector(
         self, t: float, y: np.ndarray, yp: np.ndarray, sigma_L: float | None = None
     ) -> np.ndarray:
-        """d with J's slot values = G d (see `values`)."""
+        """d with J's slot values = (Gy d, Gp d) (see `values`)."""
         R, P = self.R, self.P
         c = self.coefficients(t, y, yp)
         parts = [np.ones(1)]

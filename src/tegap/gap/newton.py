@@ -37,6 +37,8 @@ from sksundae.ida import IDAJacTimes, IDAPrecond
 from tegap.gap.jacobian import JacobianPlan
 from tegap.gap.residual import Residual
 
+_SLICE = 1 << 20  # triplets per pass of the band-extent scan (BandNewton._destination_last)
+
 
 def _number(keys: np.ndarray, n_keys: int) -> tuple[np.ndarray, np.ndarray]:
     """(sorted unique keys, index of each key among them), as `np.unique(..., return_inverse=True)`;
@@ -113,6 +115,12 @@ class BandNewton:
     def _destination(self, rows: np.ndarray, cols: np.ndarray) -> tuple[np.ndarray, int]:
         """Slots of the Jacobian's triplets: A's entries at their place in the (ldab, nc) Fortran band
         array, then C's unique entries (CSR order), then the diagonal of the accumulator block."""
+        if isinstance(self.cidx, slice):
+            return self._destination_last(rows, cols)
+        return self._destination_general(rows, cols)
+
+    def _destination_general(self, rows: np.ndarray, cols: np.ndarray) -> tuple[np.ndarray, int]:
+        """`_destination` for any placement of the accumulators."""
         is_acc, red, nc = self._is_acc, self._red, self.nc
         na = len(is_acc) - nc
         ra, ca = is_acc[rows], is_acc[cols]
@@ -139,12 +147,54 @@ class BandNewton:
         self._nA, self._nC = nA, nC
         return slot, nA + nC + na
 
+    def _destination_last(self, rows: np.ndarray, cols: np.ndarray) -> tuple[np.ndarray, int]:
+        """`_destination` for accumulators after the coupled unknowns (index ≥ nc: no gathers), in
+        place: `cols` becomes the slot array. The triplets number 10⁷ at 10⁵ elements, and each
+        array of that length cost more than its arithmetic (the general map: 1.6 s at 10⁵ P2
+        elements in a fresh process, this one 0.6 s)."""
+        nc, na = self.nc, len(self._is_acc) - self.nc
+        ra = rows >= nc  # accumulator rows
+        ca = cols >= nc
+        if np.any(ca & ~ra):
+            raise AssertionError("a coupled row reads an energy accumulator")
+        Cm = np.flatnonzero(ra & ~ca)
+        Dm = np.flatnonzero(ra & ca)
+        if np.any(rows[Dm] != cols[Dm]):
+            raise AssertionError("the accumulator block of J is not diagonal")
+        kl = ku = 0
+        buf = np.empty(min(len(rows), _SLICE), dtype=rows.dtype)
+        for i in range(0, len(rows), _SLICE):  # the band of A: d = row − column on A's entries
+            s = slice(i, i + _SLICE)
+            d = np.subtract(rows[s], cols[s], out=buf[: len(rows[s])])
+            A = ~ra[s]
+            kl = max(kl, int(np.max(d, where=A, initial=0)))
+            ku = max(ku, int(-np.min(d, where=A, initial=0)))
+        self.kl, self.ku = kl, ku
+        self.ldab = ld = kl + ku + 1
+        nA = ld * nc
+        uniq, invC = _number((rows[Cm] - nc).astype(np.int64) * nc + cols[Cm], na * nc)
+        nC = len(uniq)
+        if (nc + na) * ld + na >= 2**31:  # bounds every value the in-place slot arithmetic takes
+            raise ValueError(f"{nc + na} unknowns: too many for the int32 Jacobian plan")
+        slot_D = nA + nC + (rows[Dm] - nc)
+        slot = cols.astype(
+            np.int32, copy=False
+        )  # A's slot (ku + r − c) + c·ld = r + c(ld − 1) + ku
+        np.multiply(slot, ld - 1, out=slot)
+        slot += rows
+        slot += ku
+        slot[Cm] = nA + invC
+        slot[Dm] = slot_D
+        self.C_indices = (uniq % nc).astype(np.int32)
+        self.C_indptr = np.searchsorted(uniq // nc, np.arange(na + 1)).astype(np.int32)
+        self._nA, self._nC = nA, nC
+        return slot, nA + nC + na
+
     def _split_plan(self) -> None:
         """∂F/∂y fills every band slot; ∂F/∂ẏ (mass matrix, ε's identity, the accumulators' c_j I)
-        only a few: keep its nonzero rows of G, and where they go in the band and in C."""
-        G, nu = self.plan.G, self.plan.n_slots
-        self._Gy = G[:nu]
-        Gp = G[nu:]
+        only a few: keep the nonzero rows of Gp, and where they go in the band and in C."""
+        self._Gy = self.plan.Gy
+        Gp = self.plan.Gp.tocsr()
         p = np.flatnonzero(np.diff(Gp.indptr))
         self._Gp = Gp[p]
         nA, nC, ld = self._nA, self._nC, self.ldab

@@ -97,3 +97,20 @@ def test_quick_bench_script_smoke(tmp_path):
         if r["solver"] == "tegap":
             assert r["newton"] > 0 and r["jac_evals"] > 0 and r["steps"] > 0
     assert summary["uniform"]["max_rel_sigma_diff"] < 1e-5
+
+
+def test_timed_repeats_within_the_budget():
+    """`timed` always makes one call, more only while they fit in the budget; the median is of the
+    calls made (counts, not times: the walls are fed in)."""
+    from types import SimpleNamespace
+
+    from tegap.bench.runner import timed
+
+    def feed(walls):
+        it = iter(walls)
+        return lambda: SimpleNamespace(wall_time_s=next(it))
+
+    assert timed(feed([10.0, 30.0, 20.0]), 3, budget_s=90.0)[::2] == (20.0, 3)
+    assert timed(feed([50.0, 1.0]), 3, budget_s=90.0)[::2] == (50.0, 1)  # 50 + 50 > 90
+    assert timed(feed([40.0, 45.0, 1.0]), 3, budget_s=90.0)[::2] == (42.5, 2)  # 85 + 45 > 90
+    assert timed(feed([1.0]), 0, budget_s=90.0)[::2] == (1.0, 1)

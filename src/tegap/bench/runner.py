@@ -6,7 +6,8 @@ Protocol (one process, one run, so every ratio compares like with like on the sa
    compared with a tight reference run (rtol `REF_RTOL`) of the *same* solver and discretisation; the
    loosest rtol whose probe (wall stress and T_m at the moving wall at t_end) is within `target` (relative)
    is used at every N. The achieved probe errors are re-measured at each N up to `ref_max_n`.
-2. **Timing.** Median wall time over `repeats` runs (fewer at the largest N), counts from the last run.
+2. **Timing.** Median wall time over `repeats` runs (2 at 10⁴, and at 10⁵ as many as fit in
+   `REPEAT_BUDGET_S`: 3 for tegap, 1 for the peer's ~95 s), counts from the last run.
 3. **Limit.** `dgbsv` (LAPACK banded LU + solve) of the system tegap's Newton iteration factors — the
    coupled block of v, θ, ε (, ε_d) with its half-bandwidths (`tegap.gap.newton.BandNewton`; the energy
    accumulators are substituted, not factored) — `LIMIT_REPEATS` calls timed right after each tegap
@@ -183,13 +184,21 @@ def calibrate(
 
 
 # ------------------------------------------------------------------------------ the benchmark
-def timed(fn, repeats: int) -> tuple[float, Run]:
-    """Median wall time of `repeats` calls of fn() -> Run, and the last Run."""
+# Repeats are cut where they would take longer than this in all (the peer's 10⁵ run takes ~95 s):
+# a single timing on this shared machine moved by up to 20 % between identical runs.
+REPEAT_BUDGET_S = 90.0
+
+
+def timed(fn, repeats: int, budget_s: float = REPEAT_BUDGET_S) -> tuple[float, Run, int]:
+    """Median wall time of up to `repeats` calls of fn() -> Run, the last Run, and the number of
+    calls made: one always, another only while the calls so far and one more fit in `budget_s`."""
     walls, last = [], None
-    for _ in range(max(1, repeats)):
+    while len(walls) < max(1, repeats):
+        if walls and sum(walls) + walls[-1] > budget_s:
+            break
         last = fn()
         walls.append(last.wall_time_s)
-    return statistics.median(walls), last
+    return statistics.median(walls), last, len(walls)
 
 
 def _row(problem, N, order, solver, rtol, wall, run: Run, err, repeats) -> dict[str, Any]:
@@ -216,10 +225,9 @@ def _row(problem, N, order, solver, rtol, wall, run: Run, err, repeats) -> dict[
 
 
 def repeats_for(N: int, base: int) -> int:
-    """≥ 3 repeats where affordable, fewer at large N."""
-    if N >= 100_000:
-        return 1
-    if N >= 10_000:
+    """Repeats asked for at size N: `base` (≥ 3) except 2 at 10⁴ ≤ N < 10⁵, where the runs are
+    many and short; at 10⁵ `base` again, within `REPEAT_BUDGET_S` (`timed`)."""
+    if 10_000 <= N < 100_000:
         return max(1, min(base, 2))
     return base
 
@@ -277,7 +285,7 @@ def benchmark(
                 if max_n.get(pb, max(sizes)) < N:
                     continue
                 reps = repeats_for(N, repeats)
-                wall, last = timed(functools.partial(run, pb, N, rt), reps)
+                wall, last, reps = timed(functools.partial(run, pb, N, rt), reps)
                 err = None
                 if ref_max_n >= N:
                     err = _rel_err(last.probe, run(pb, N, ref_rtol).probe)

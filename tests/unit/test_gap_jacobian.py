@@ -117,3 +117,18 @@ def test_analytic_jacobian_matches_finite_differences(name, rng):
     assert lo <= band[0] and up <= band[1]
     ab = banded(jacobian(R, t, y, yp, cj), *band)
     assert ab.shape == (band[0] + band[1] + 1, P.layout.n)
+
+
+@pytest.mark.parametrize("order", [1, 2])
+def test_mean_element_rate_is_the_quadrature_mean(order, rng):
+    """The band-edge events' per-element γ̇ from the vertex values equals ∫_e ½∂_yv dy / h_e by the
+    quadrature, on a graded and refined mesh."""
+    from tegap.gap.stepper import mean_element_rate
+
+    refine = [{"y": 0.5, "width": 0.6, "factor": 3}]
+    gap = {"L": 2.0, "elements": 7, "order": order, "grading": 1.7, "refine": refine}
+    P = build_problem(_case(gap=gap))
+    assert P.mesh.n_elements > 7 and np.ptp(P.mesh.h) > 0.1 * P.mesh.h.max()
+    y, _ = _random_state(P, rng)
+    quad = P.quad.per_element(0.5 * (P.quad.dV @ y)) / P.mesh.h
+    np.testing.assert_allclose(mean_element_rate(P, y), quad, rtol=1e-12, atol=1e-13)

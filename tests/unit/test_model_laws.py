@@ -112,3 +112,45 @@ def test_meso_jump_solutions_agree():
     t = np.linspace(0, 3, 7)
     assert np.allclose(au.meso_jump(t, 1.0, 2.0, 3.0), meso.jump_solution(t, 1.0, 2.0, 3.0))
     assert np.allclose(au.aging_decay(t, 0.1, 1.0, 2.0), meso.aging_decay(t, 0.1, 1.0, 2.0))
+
+
+@pytest.mark.parametrize(
+    "relax",
+    [
+        {"law": "constant", "tau": 2.0},
+        {"law": "power", "n": 0.5, "lambda": 3.0},
+        {"law": "hybrid", "lambda1": 3.0, "T0": 0.4},
+        {"law": "herschel_bulkley", "lambda1": 3.0, "T0": 0.4, "n": 0.5},
+    ],
+)
+def test_values_without_derivatives_are_the_same_values(relax, rng):
+    """The residuals' derivative-free evaluations (1/τ, the θ reaction, σ^e) equal, bit for bit, the
+    values of the full ones, θ slightly below 0 (the hybrid law's linear continuation) included."""
+    from tegap.config import case_from_dict
+    from tegap.model.material import MaterialModel
+
+    th = np.concatenate([[-1e-9, 0.0], rng.uniform(0.0, 3.0, 50)])
+    scale = rng.uniform(0.5, 1.5, len(th))
+    for T1 in (None, 0.6):
+        mat = {"K": 1.7, "eta": 0.1, "relaxation": relax, "meso": {"r_m": 1.3, "D": 1.0, "T1": T1}}
+        for quartic in (False, True):
+            if quartic:
+                mat["elasticity"] = {"law": "quartic", "K2": 0.8}
+            raw = {"name": "x", "material": mat, "drive": {"control": "rate", "value": 1.0}}
+            raw["time"] = {"t_end": 1.0}
+            m = MaterialModel(case_from_dict(raw).material)
+            g_full, _ = m.inv_tau(th, scale)
+            g, none = m.inv_tau(th, scale, derivative=False)
+            np.testing.assert_array_equal(g, g_full)
+            assert none is None
+            gd = rng.standard_normal(len(th))
+            full = m.theta_local(th, gd)
+            fast = m.theta_local(th, gd, derivatives=False)
+            np.testing.assert_array_equal(fast[0], full[0])
+            assert fast[1] is None and fast[2] is None
+            e, ed = 0.3 * rng.standard_normal((2, len(th)))
+            s_full = m.stress(e, ed, th, scale)
+            s = m.stress(e, ed, th, scale, partials=False)
+            assert set(s) == {"sig", "sig_d"}
+            np.testing.assert_array_equal(s["sig"], s_full["sig"])
+            np.testing.assert_array_equal(s["sig_d"], s_full["sig_d"])

@@ -126,7 +126,7 @@ class PeerSystem:
         md = self.model
         th_c = 0.5 * (th[1:] + th[:-1])
         de, dd = md.strain_rates(eps, eps_d, gd, th_c)
-        sig = md.stress(eps, eps_d, th_c)["sig"] + self.eta * gd
+        sig = md.stress(eps, eps_d, th_c, partials=False)["sig"] + self.eta * gd
         out = np.zeros_like(U)
         out[1:-1, 0] = (sig[1:] - sig[:-1]) / (self.rho * self.h)
         # θ: diffusion with zero-flux walls (half cells at the ends) + local reaction

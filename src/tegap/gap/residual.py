@@ -109,8 +109,8 @@ class Residual:
         return ypm
 
     def fields(self, y: np.ndarray, sq) -> tuple[dict, np.ndarray, np.ndarray]:
-        """`point_fields` at the main quadrature by one stacked mat-vec, plus γ̇ and θ at the nodal
-        points (the same arrays for P1, whose nodal set is the quadrature)."""
+        """`point_fields` at the main quadrature by one stacked mat-vec (σ^e, 1/τ without partials),
+        plus γ̇ and θ at the nodal points (the same arrays for P1, whose nodal set is the quadrature)."""
         P = self.P
         u = self._fwd @ y
         npt = self._npt
@@ -130,9 +130,9 @@ class Residual:
             o = k * npt
             gdn = 0.5 * u[o : o + nn]
             thn = u[o + nn : o + 2 * nn]
-        st = P.model.stress(e, ed, th, sq.K)
-        g, dg = P.model.inv_tau(th, sq.lam)
-        f = {"gd": gd, "th": th, "e": e, "ed": ed, "st": st, "g": g, "dg": dg}
+        st = P.model.stress(e, ed, th, sq.K, partials=False)
+        g, _ = P.model.inv_tau(th, sq.lam, derivative=False)
+        f = {"gd": gd, "th": th, "e": e, "ed": ed, "st": st, "g": g}
         return f, gdn, thn
 
     def evaluate(self, t: float, y: np.ndarray, yp: np.ndarray) -> tuple[np.ndarray, dict]:
@@ -150,7 +150,7 @@ class Residual:
         gd, th, e, ed, st, g = f["gd"], f["th"], f["e"], f["ed"], f["st"], f["g"]
         re, rd = strain.rates(e, ed, gd, g, self.corot)
         qn = P.nodal  # θ mass/reaction quadrature (Gauss for P1, lumped Gauss–Lobatto for P2)
-        reac, _, _ = m.theta_local(thn, gdn)
+        reac, _, _ = m.theta_local(thn, gdn, derivatives=False)
         s = None
         if P.sources is not None:
             s = P.sources(t, q.y)

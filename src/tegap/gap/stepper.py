@@ -79,6 +79,14 @@ def bandwidth(P: GapProblem) -> tuple[int, int]:
     return width, width
 
 
+def mean_element_rate(P: GapProblem, y: np.ndarray) -> np.ndarray:
+    """Mean γ̇ = ½∂_yv over each element, (v(y_{e+1}) − v(y_e))/(2h_e): exact for any order, and a
+    gather of the vertex values instead of a mat-vec over every quadrature point (the band-edge
+    events evaluate it at every step)."""
+    v = y[P.layout.v_nodes]
+    return 0.5 * (v[1:] - v[:-1]) / P.mesh.h
+
+
 @dataclass
 class Outcome:
     """What the stepper hands back to `solve`."""
@@ -192,7 +200,7 @@ class Stepper:
             if t > self._t_seen:
                 self._t_seen = t
                 self.steps += 1
-            gde = P.quad.per_element(0.5 * (P.quad.dV @ y)) / P.mesh.h
+            gde = mean_element_rate(P, y)
             top = np.max(gde * gde)
             out[0] = gde[0] ** 2 - 0.25 * top
             out[1] = gde[-1] ** 2 - 0.25 * top

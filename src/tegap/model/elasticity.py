@@ -47,6 +47,18 @@ def stress(
     )
 
 
+def stress_values(
+    eps: ArrayLike, eps_d: ArrayLike, K: ArrayLike, K2: float | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """(σ^e, σ^e_11) of `stress` without the derivatives."""
+    eps = np.asarray(eps, dtype=float)
+    eps_d = np.asarray(eps_d, dtype=float)
+    if K2 is None:
+        return K * eps, K * eps_d
+    keff = K - K2 * (eps * eps + eps_d * eps_d)
+    return keff * eps, keff * eps_d
+
+
 def normal_stress_difference(sig_d: ArrayLike) -> np.ndarray:
     """N₁ = σ^e_11 − σ^e_22 = 2σ^e_11 (= 2Kε_d for linear elasticity)."""
     return 2.0 * np.asarray(sig_d)

@@ -59,9 +59,9 @@ class MaterialModel:
         return meso.capacity(self.eta, m.f, m.r_m)
 
     # ---------------------------------------------------------------- laws
-    def inv_tau(self, theta: ArrayLike, lam_scale: ArrayLike = 1.0):
-        """(1/τ, d(1/τ)/dθ), Eq. (9a)/(11)."""
-        return relaxation.rate(theta, self.material.relaxation, lam_scale)
+    def inv_tau(self, theta: ArrayLike, lam_scale: ArrayLike = 1.0, derivative: bool = True):
+        """(1/τ, d(1/τ)/dθ), Eq. (9a)/(11); the derivative None unless `derivative`."""
+        return relaxation.rate(theta, self.material.relaxation, lam_scale, derivative)
 
     def modulus(self, theta: ArrayLike, K_scale: ArrayLike = 1.0):
         """(K, dK/dθ): constant, or aging Eq. (40)."""
@@ -72,8 +72,26 @@ class MaterialModel:
         K = K0 + 0.0 * np.asarray(theta, dtype=float)
         return K, np.zeros_like(K)
 
-    def stress(self, eps: ArrayLike, eps_d: ArrayLike, theta: ArrayLike, K_scale: ArrayLike = 1.0):
-        """σ^e, σ^e_11 and derivatives: dict with sig, sig_d, s_e, s_d, sd_d, s_th, sd_th."""
+    def stress(
+        self,
+        eps: ArrayLike,
+        eps_d: ArrayLike,
+        theta: ArrayLike,
+        K_scale: ArrayLike = 1.0,
+        *,
+        partials: bool = True,
+    ):
+        """σ^e, σ^e_11 and derivatives: dict with sig, sig_d, s_e, s_d, sd_d, s_th, sd_th.
+
+        `partials=False`: sig and sig_d only (a residual needs no derivatives; at 10⁵ gap elements
+        the derivative arrays cost a tenth of a residual evaluation)."""
+        if not partials:
+            K = self.modulus(theta, K_scale)[0] if self.material.elasticity.law == "aging" else None
+            if K is None:
+                K = self.K * np.asarray(K_scale, dtype=float)
+            return dict(
+                zip(("sig", "sig_d"), elasticity.stress_values(eps, eps_d, K, self.quartic_K2))
+            )
         K, dK = self.modulus(theta, K_scale)
         sig, sig_d, s_e, s_d, sd_d = elasticity.stress(eps, eps_d, K, self.quartic_K2)
         safe = np.where(K != 0, K, 1.0)
@@ -98,10 +116,11 @@ class MaterialModel:
         g, _ = self.inv_tau(theta, lam_scale)
         return strain.rates(eps, eps_d, gamma_dot, g, self.corotational)
 
-    def theta_local(self, theta, gamma_dot):
-        """Reaction part of ∂_tθ and its θ, γ̇ derivatives (Eq. (8) / (41))."""
+    def theta_local(self, theta, gamma_dot, derivatives: bool = True):
+        """Reaction part of ∂_tθ and its θ, γ̇ derivatives (Eq. (8) / (41)); None unless
+        `derivatives`."""
         m = self.material.meso
-        return meso.local_rate(theta, gamma_dot, m.r_m, m.f, m.T1)
+        return meso.local_rate(theta, gamma_dot, m.r_m, m.f, m.T1, derivatives)
 
     # ---------------------------------------------------------------- energy
     def elastic_energy(self, eps, eps_d, theta, K_scale: ArrayLike = 1.0) -> np.ndarray:

@@ -13,19 +13,29 @@ ArrayLike = np.ndarray | float
 
 
 def local_rate(
-    theta: ArrayLike, gamma_dot: ArrayLike, r_m: float, f: float = 1.0, T1: float | None = None
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(−r_m h (θ − f²γ̇²), its θ-derivative, its γ̇-derivative)."""
+    theta: ArrayLike,
+    gamma_dot: ArrayLike,
+    r_m: float,
+    f: float = 1.0,
+    T1: float | None = None,
+    derivatives: bool = True,
+) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
+    """(−r_m h (θ − f²γ̇²), its θ-derivative, its γ̇-derivative); the derivatives None when
+    `derivatives` is False (a residual)."""
     theta = np.asarray(theta, dtype=float)
     gd = np.asarray(gamma_dot, dtype=float)
     drive = theta - f * f * gd * gd
     if T1 is None:
         val = -r_m * drive
+        if not derivatives:
+            return val, None, None
         return val, np.full(np.broadcast(theta, gd).shape, -r_m), 2.0 * r_m * f * f * gd + 0 * theta
     den = theta + T1 * T1
     h = theta / den
-    dh = T1 * T1 / den**2
     val = -r_m * h * drive
+    if not derivatives:
+        return val, None, None
+    dh = T1 * T1 / den**2
     return val, -r_m * (dh * drive + h), 2.0 * r_m * f * f * gd * h
 
 

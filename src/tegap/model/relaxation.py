@@ -57,6 +57,16 @@ def hybrid(
     return pref * th / den, pref * (T0 + 0.5 * tm) / den**2
 
 
+def hybrid_rate(theta: ArrayLike, lambda1: float, T0: float, scale: ArrayLike = 1.0) -> np.ndarray:
+    """1/τ of `hybrid` alone (θ ≥ 0): λ₁θ/(T₀ + √θ)."""
+    th = _pos(theta)
+    den = np.sqrt(th)
+    den += T0
+    out = np.multiply(th, lambda1 * np.asarray(scale, dtype=float))
+    out /= den
+    return out
+
+
 def herschel_bulkley(
     theta: ArrayLike,
     lambda1: float,
@@ -73,15 +83,25 @@ def herschel_bulkley(
     return pref * (v1 + v2 / T0**n), pref * (d1 + d2 / T0**n)
 
 
-def rate(theta: ArrayLike, relax, scale: ArrayLike = 1.0) -> tuple[np.ndarray, np.ndarray]:
-    """Dispatch on a `tegap.config.Relaxation` value: returns (1/τ, d(1/τ)/dθ).
+def rate(
+    theta: ArrayLike, relax, scale: ArrayLike = 1.0, derivative: bool = True
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """Dispatch on a `tegap.config.Relaxation` value: returns (1/τ, d(1/τ)/dθ), the derivative
+    None when `derivative` is False (the hybrid law then skips it; a residual needs 1/τ only).
 
     For θ < 0 (round-off below the physical bound) the hybrid law is continued linearly, g(0) + g′(0⁺)θ,
     so g is C¹ across θ = 0: clipping θ at 0 would leave a kink in the residual there that Newton's iteration
     (with a difference-quotient Jacobian) trips over where θ hovers at round-off around 0 (a solid).
     """
     th = np.asarray(theta, dtype=float)
+    if not derivative and relax.law == "hybrid":
+        g = hybrid_rate(th, relax.lambda1, relax.T0, scale)
+        if np.any(th < 0):  # the linear continuation below zero, as for the full evaluation
+            g = rate(th, relax, scale)[0]
+        return g, None
     g, dg = _rate(th, relax, scale)
+    if not derivative:
+        return g, None
     neg = th < 0
     # Only where g′(0) is a property of the law (hybrid: λ₁/T₀); the smoothed power laws have a slope
     # ~θ_reg^(p−1) at 0 that would turn round-off θ < 0 into a large negative 1/τ: those stay clipped.

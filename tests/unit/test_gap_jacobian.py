@@ -132,3 +132,35 @@ def test_mean_element_rate_is_the_quadrature_mean(order, rng):
     y, _ = _random_state(P, rng)
     quad = P.quad.per_element(0.5 * (P.quad.dV @ y)) / P.mesh.h
     np.testing.assert_allclose(mean_element_rate(P, y), quad, rtol=1e-12, atol=1e-13)
+
+
+@pytest.mark.parametrize("order", [1, 2])
+def test_uniform_product_triplets_equal_the_general_ones(order, rng):
+    """The broadcasting path of `product_triplets` (equal nonzero counts at every point) gives the
+    general path's triplets in the same order; uneven counts take the general path, which is checked
+    against the dense product."""
+    import scipy.sparse as sp
+
+    from tegap.gap import jacobian as jac
+
+    P = build_problem(_case(order=order))
+    q = P.quad
+    uniform = 0
+    for L, Rm in [(q.dV_T, q.E), (q.dV_T, q.T), (q.E_T, 0.5 * q.dV), (q.T_T, q.T), (q.E_T, q.E)]:
+        Lc, Rr = sp.csc_matrix(L), sp.csr_matrix(Rm)
+        cl, cr = np.diff(Lc.indptr), np.diff(Rr.indptr)
+        if not (cl.min() == cl.max() and cr.min() == cr.max()):
+            continue
+        uniform += 1
+        fast = jac._uniform_product_triplets(Lc, Rr, int(cl[0]), int(cr[0]))
+        general = jac._general_product_triplets(Lc, Rr, cl, cr)
+        for a, b in zip(fast, general):
+            np.testing.assert_array_equal(a, b)
+    assert uniform >= 2
+    L = sp.random(7, 9, density=0.4, random_state=1, format="csr")
+    Rm = sp.random(9, 5, density=0.4, random_state=2, format="csr")
+    rows, cols, coef, point = jac.product_triplets(L, Rm)
+    d = rng.standard_normal(9)
+    M = np.zeros((7, 5))
+    np.add.at(M, (rows, cols), coef * d[point])
+    np.testing.assert_allclose(M, L.toarray() @ np.diag(d) @ Rm.toarray(), atol=1e-14)

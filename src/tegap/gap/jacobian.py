@@ -42,6 +42,29 @@ def product_triplets(L: sp.spmatrix, Rm: sp.spmatrix):
     Rr.sum_duplicates()
     cl = np.diff(Lc.indptr)
     cr = np.diff(Rr.indptr)
+    if len(cl) and cl.min() == cl.max() and cr.min() == cr.max():
+        return _uniform_product_triplets(Lc, Rr, int(cl[0]), int(cr[0]))
+    return _general_product_triplets(Lc, Rr, cl, cr)
+
+
+def _uniform_product_triplets(Lc: sp.csc_matrix, Rr: sp.csr_matrix, cl: int, cr: int):
+    """`product_triplets` when every column of L has cl nonzeros and every row of R cr (the same
+    element at every point), by broadcasting over (points, cl, cr): the general path's triplets in
+    its order, without its per-triplet integer division and modulo."""
+    npts = len(Lc.indptr) - 1
+    Li = Lc.indptr[:-1, None] + np.arange(cl)  # (points, cl): L's nonzeros of each point
+    Ri = Rr.indptr[:-1, None] + np.arange(cr)
+    shape = (npts, cl, cr)
+    i32 = np.int32
+    rows = np.broadcast_to(Lc.indices[Li].astype(i32)[:, :, None], shape).ravel()
+    cols = np.broadcast_to(Rr.indices[Ri].astype(i32)[:, None, :], shape).ravel()
+    coef = (Lc.data[Li][:, :, None] * Rr.data[Ri][:, None, :]).ravel()
+    point = np.broadcast_to(np.arange(npts, dtype=i32)[:, None, None], shape).ravel()
+    return rows, cols, coef, point
+
+
+def _general_product_triplets(Lc: sp.csc_matrix, Rr: sp.csr_matrix, cl, cr):
+    """`product_triplets` for any nonzero counts cl (per column of L) and cr (per row of R)."""
     cnt = cl * cr
     total = int(cnt.sum())
     point = np.repeat(np.arange(len(cnt)), cnt)
@@ -324,7 +347,9 @@ class JacobianPlan:
             start += len(coef)
         del chunks, inv
         # ∂F/∂y and ∂F/∂ẏ values of the slots: Gy d, Gp d (duplicates summed by the products)
-        self.Gy, self.Gp = _csc(parts[False], nu, nxt), _csc(parts[True], nu, nxt)
+        # Gy as CSR: its product, once per Jacobian, took 22 ms in CSC form and 9 ms in CSR at 10⁵
+        # P1 elements (the conversion is one counting pass)
+        self.Gy, self.Gp = _csc(parts[False], nu, nxt).tocsr(), _csc(parts[True], nu, nxt)
         self._nu = nu
 
     # ------------------------------------------------------------------ evaluation

@@ -73,8 +73,9 @@ class BandNewton:
 
     The energy accumulators (dissipation integrals, wall work and heat) are outputs: no other
     row reads them, so in the order (coupled x, accumulators a) the Newton matrix is block lower
-    triangular, J = [[A, 0], [C, c_j I]]. Only A (v, θ, ε, ε_d: 3/5 of the P1 unknowns, half the
-    bandwidth) is factored; the accumulators follow by substitution, z_a = (r_a − C z_x)/c_j.
+    triangular, J = [[A, 0], [C, c_j I]]. Only A (v, θ, ε, ε_d) is factored; the accumulators (one
+    per term, or one per element and term: then 2/5 of the P1 unknowns) follow by substitution,
+    z_a = (r_a − C z_x)/c_j.
     """
 
     def __init__(self, R: Residual) -> None:
@@ -177,9 +178,8 @@ class BandNewton:
         if (nc + na) * ld + na >= 2**31:  # bounds every value the in-place slot arithmetic takes
             raise ValueError(f"{nc + na} unknowns: too many for the int32 Jacobian plan")
         slot_D = nA + nC + (rows[Dm] - nc)
-        slot = cols.astype(
-            np.int32, copy=False
-        )  # A's slot (ku + r − c) + c·ld = r + c(ld − 1) + ku
+        # A's slot (ku + r − c) + c·ld = r + c(ld − 1) + ku, computed in the consumed column array
+        slot = cols.astype(np.int32, copy=False)
         np.multiply(slot, ld - 1, out=slot)
         slot += rows
         slot += ku

@@ -114,3 +114,25 @@ def test_static_yield_stops_and_is_recorded():
     sy = final.extra["static_yield"]
     assert sy is not None and 0.5 < sy["t"] < 1.0  # ε ≈ t reaches sqrt(1/3) ≈ 0.58
     assert final.final["t"] == sy["t"] and rec.frames[-1].t == sy["t"]
+
+
+def test_energy_bookkeeping_layout_and_error_test():
+    """Analytic Newton: one accumulator per term, after the fields, out of IDA's error test (their
+    atol is QUADRATURE_ATOL); the difference-quotient layout keeps one per element in the band and
+    every unknown in the error test."""
+    from tegap.gap.stepper import QUADRATURE_ATOL, atol_vector
+
+    case = _case()
+    P = build_problem(case)
+    lay = P.layout
+    assert not lay.acc_per_element and all(len(i) == 1 for i in lay.acc.values())
+    fields = np.concatenate([lay.v, lay.theta, lay.eps, lay.eps_d])
+    assert max(int(i[0]) for i in lay.acc.values()) > fields.max()
+    a = atol_vector(P)
+    energy = lay.field == "energy"
+    assert energy.sum() == len(lay.acc) + len(lay.glob)
+    assert np.all(a[energy] == QUADRATURE_ATOL) and np.all(a[~energy] < 1.0)
+    D = build_problem(case, accumulators_last=False)
+    assert D.layout.acc_per_element
+    assert all(len(i) == P.mesh.n_elements for i in D.layout.acc.values())
+    assert np.all(atol_vector(D) < 1.0)

@@ -86,8 +86,9 @@ class MaterialModel:
         `partials=False`: sig and sig_d only (a residual needs no derivatives; at 10⁵ gap elements
         the derivative arrays cost a tenth of a residual evaluation)."""
         if not partials:
-            K = self.modulus(theta, K_scale)[0] if self.material.elasticity.law == "aging" else None
-            if K is None:
+            if self.material.elasticity.law == "aging":
+                K = self.modulus(theta, K_scale)[0]
+            else:  # `modulus` without its broadcast to θ's shape and its zero derivative
                 K = self.K * np.asarray(K_scale, dtype=float)
             return dict(
                 zip(("sig", "sig_d"), elasticity.stress_values(eps, eps_d, K, self.quartic_K2))

@@ -58,7 +58,8 @@ def hybrid(
 
 
 def hybrid_rate(theta: ArrayLike, lambda1: float, T0: float, scale: ArrayLike = 1.0) -> np.ndarray:
-    """1/τ of `hybrid` alone (θ ≥ 0): λ₁θ/(T₀ + √θ)."""
+    """1/τ of `hybrid` alone, Eq. (11) in θ: λ₁θ/(T₀ + √θ) (θ clipped at 0; `rate` continues it
+    below), in place where it can: a residual evaluates it at every quadrature point."""
     th = _pos(theta)
     den = np.sqrt(th)
     den += T0

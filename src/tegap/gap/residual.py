@@ -242,7 +242,9 @@ class Residual:
         sq = P.scales(q, y)
         f = point_fields(P, q, sq, y)
         v = y
-        e_kin = 0.5 * P.rho * float(v @ (P.ops.Mv @ v)) + 0.5 * P.wall_mass * float(y[self.vL]) ** 2
+        # vᵀMv by a product and a sum, not a BLAS dot (see `tegap.gap.spaces.PointSet.integral`)
+        vMv = float(np.sum(v * (P.ops.Mv @ v)))
+        e_kin = 0.5 * P.rho * vMv + 0.5 * P.wall_mass * float(y[self.vL]) ** 2
         e_el = float(np.sum(q.w * P.model.elastic_energy(f["e"], f["ed"], f["th"], sq.K)))
         e_m = float(np.sum(P.nodal.w * P.model.meso_energy(P.nodal.T @ y)))
         out = {"E_kin": e_kin, "E_el": e_el, "E_m": e_m, "E": e_kin + e_el + e_m}

@@ -275,8 +275,10 @@ class PointSet:
         return out
 
     def integral(self, f: np.ndarray) -> float:
-        """∫ f dy over the gap (f at the points)."""
-        return float(np.dot(f, self.w))
+        """∫ f dy over the gap (f at the points). Not `np.dot`: OpenBLAS runs a long ddot on a second
+        thread that then spins, and two sweep workers on two cores each lost half their core to it."""
+        fw = f * self.w
+        return float(fw.sum())
 
     def accumulate(self, f: np.ndarray, per_element: bool) -> np.ndarray | float:
         """∫_e f per element, or ∫ f over the gap: the rate of an energy accumulator

@@ -143,9 +143,7 @@ class BandNewton:
         nC = len(uniq)
         slot[Cm] = nA + invC
         slot[Dm] = nA + nC + rr[Dm]
-        self.C_indices = (uniq % nc).astype(np.int32)
-        self.C_indptr = np.searchsorted(uniq // nc, np.arange(na + 1)).astype(np.int32)
-        self._nA, self._nC = nA, nC
+        self._keep_C(uniq, na, nA)
         return slot, nA + nC + na
 
     def _destination_last(self, rows: np.ndarray, cols: np.ndarray) -> tuple[np.ndarray, int]:
@@ -185,10 +183,15 @@ class BandNewton:
         slot += ku
         slot[Cm] = nA + invC
         slot[Dm] = slot_D
+        self._keep_C(uniq, na, nA)
+        return slot, nA + nC + na
+
+    def _keep_C(self, uniq: np.ndarray, na: int, nA: int) -> None:
+        """C's CSR pattern from its unique keys row·nc + column, and the slot offsets."""
+        nc = self.nc
         self.C_indices = (uniq % nc).astype(np.int32)
         self.C_indptr = np.searchsorted(uniq // nc, np.arange(na + 1)).astype(np.int32)
-        self._nA, self._nC = nA, nC
-        return slot, nA + nC + na
+        self._nA, self._nC = nA, len(uniq)
 
     def _split_plan(self) -> None:
         """∂F/∂y fills every band slot; ∂F/∂ẏ (mass matrix, ε's identity, the accumulators' c_j I)

@@ -54,7 +54,7 @@ def hybrid(
     tm = np.sqrt(th)
     den = T0 + tm
     pref = lambda1 * np.asarray(scale, dtype=float)
-    return pref * th / den, pref * (T0 + 0.5 * tm) / den**2
+    return hybrid_rate(th, lambda1, T0, scale), pref * (T0 + 0.5 * tm) / den**2
 
 
 def hybrid_rate(theta: ArrayLike, lambda1: float, T0: float, scale: ArrayLike = 1.0) -> np.ndarray:
@@ -95,22 +95,19 @@ def rate(
     (with a difference-quotient Jacobian) trips over where θ hovers at round-off around 0 (a solid).
     """
     th = np.asarray(theta, dtype=float)
-    if not derivative and relax.law == "hybrid":
-        g = hybrid_rate(th, relax.lambda1, relax.T0, scale)
-        if np.any(th < 0):  # the linear continuation below zero, as for the full evaluation
-            g = rate(th, relax, scale)[0]
-        return g, None
-    g, dg = _rate(th, relax, scale)
-    if not derivative:
-        return g, None
+    if derivative or relax.law != "hybrid":
+        g, dg = _rate(th, relax, scale)
+    else:
+        g, dg = hybrid_rate(th, relax.lambda1, relax.T0, scale), None
     neg = th < 0
     # Only where g′(0) is a property of the law (hybrid: λ₁/T₀); the smoothed power laws have a slope
     # ~θ_reg^(p−1) at 0 that would turn round-off θ < 0 into a large negative 1/τ: those stay clipped.
     if relax.law == "hybrid" and np.any(neg):
         g0, dg0 = _rate(np.zeros_like(th), relax, scale)
         g = np.where(neg, g0 + dg0 * th, g)
-        dg = np.where(neg, dg0, dg)
-    return g, dg
+        if dg is not None:
+            dg = np.where(neg, dg0, dg)
+    return g, (dg if derivative else None)
 
 
 def _rate(theta: ArrayLike, relax, scale: ArrayLike = 1.0) -> tuple[np.ndarray, np.ndarray]:

@@ -175,10 +175,16 @@ class Refine:
 @dataclass(frozen=True)
 class Gap:
     L: float = field_(gt=0, doc="gap width")
-    elements: int = field_(200, ge=1)
+    elements: int = field_(200, ge=1, le=10_000_000)
     order: int = field_(1, ge=1, le=2)
     refine: tuple[Refine, ...] = ()
     grading: float = field_(1.0, gt=0, doc="geometric ratio last/first element (1 = uniform)")
+    theta_mass: str = field_(
+        "auto",
+        choices=("auto", "consistent", "lumped"),
+        doc="P1 θ mass/reaction: consistent (Gauss) or lumped (at the nodes, keeps θ ≥ 0); auto = "
+        "lumped where the healing length sqrt(D/r_m) is below h/√6 (D = 0 included)",
+    )
 
 
 # ------------------------------------------------------------------------------------------ drive

@@ -61,7 +61,7 @@ class GapProblem:
     ops: Operators
     quad: PointSet  # main quadrature
     ends: PointSet  # element end points (frames, events)
-    nodal: PointSet  # θ mass/reaction points: Gauss (P1) or Gauss–Lobatto, lumped (P2)
+    nodal: PointSet  # θ mass/reaction: Gauss (P1) or Gauss–Lobatto, lumped (P2, unresolved P1)
     sq: Scales  # scales at quad points
     se: Scales  # scales at end points
     drive: DriveSignal
@@ -139,6 +139,25 @@ def geometry(case) -> tuple[float, int, int, float, tuple, float]:
     return g.L, g.elements, g.order, g.grading, g.refine, 1.0
 
 
+def lumped_theta_p1(case, h: np.ndarray) -> bool:
+    """Whether a P1 gap lumps the θ mass and reaction (`gap.theta_mass`; Gauss–Lobatto nodes, as P2).
+
+    A consistent P1 mass is not positivity preserving: next to a jump of the source f²γ̇² (a band
+    edge) M⁻¹ spreads it with alternating signs, and only diffusion over a few elements damps that.
+    The θ matrix of an implicit step, M(1/Δt + r_m) + D·S, has off-diagonals h(1/Δt + r_m)/6 − D/h:
+    it is an M-matrix (θ ≥ 0 guaranteed) for long steps only if D ≥ r_m h²/6, i.e. the healing length
+    sqrt(D/r_m) ≥ h/√6, and for short steps not even then. `auto` lumps where that long-step condition
+    fails on the coarsest element (D = 0 included: θ is then local, and lumped it stays ≥ 0 — the
+    lumped matrix is an M-matrix at every Δt); a resolved healing length keeps the consistent mass
+    (more accurate there, and 4x fewer Jacobians on the S1 band), whose undershoots diffusion damps."""
+    choice = case.gap.theta_mass if case.gap is not None else "auto"
+    if choice != "auto":
+        return choice == "lumped"
+    meso = case.material.meso
+    healing_sq = meso.D / meso.r_m  # ℓ²
+    return bool(healing_sq < float(np.max(h)) ** 2 / 6.0)
+
+
 def accumulator_names(material) -> tuple[str, ...]:
     """Element-local energy terms integrated alongside the state (MODEL.md §2.7)."""
     names = ["dissipated_elastic", "dissipated_meso"]
@@ -181,7 +200,8 @@ def build_problem(
     db = skfem.Basis(gmesh.mesh, ed, intorder=io)
     endq = (np.array([[0.0, 1.0]]), np.array([0.5, 0.5]))
     cbe = skfem.CellBasis(gmesh.mesh, ec, quadrature=endq)
-    if k == 1:  # consistent θ mass: measured 4x fewer Jacobians on the S1 band than lumped
+    if k == 1 and not lumped_theta_p1(case, gmesh.h):
+        # consistent θ mass: measured 4x fewer Jacobians on the S1 band than lumped
         cbn, dbn = cb, db
     else:  # lumped (Gauss–Lobatto) θ mass: a consistent P2 mass let θ dip below 0 at wave fronts
         cbn = skfem.CellBasis(gmesh.mesh, ec, quadrature=lobatto(k))
@@ -214,7 +234,7 @@ def build_problem(
         ops=ops,
         quad=quad,
         ends=ends,
-        nodal=quad if k == 1 else point_set(cbn, dbn, lay),
+        nodal=quad if cbn is cb else point_set(cbn, dbn, lay),
         sq=_scales(m, quad.y),
         se=_scales(m, _inward(ends)),
         drive=DriveSignal.from_config(case.drive, scale),

@@ -9,8 +9,8 @@ Walls: v(0) = 0; rate control v(L) = V(t) (algebraic rows, ∂_t v there taken f
 stress control σ(L) = Σ(t) natural, with wall mass m_w ∂_tV = Σ − σ(L); prescribed T_m: θ = T_m² rows.
 The wall stress σ(L) is the consistent reaction (the v(L) row before it is replaced), so the discrete
 power balance holds to round-off. Energy accumulators (MODEL.md §2.7, docs/ARCHITECTURE.md):
-The θ mass and reaction use the point set `P.nodal` (P1: the Gauss quadrature, consistent mass; P2: the
-Gauss–Lobatto points, lumped mass, see `tegap.gap.spaces.lobatto`), and so do E_m and the meso terms. Accumulators:
+The θ mass and reaction use the point set `P.nodal` (P1: the Gauss quadrature, consistent mass, unless
+the healing length is unresolved; P2: the Gauss–Lobatto points, lumped mass, see `tegap.gap.spaces.lobatto`), and so do E_m and the meso terms. Accumulators:
     ∂_t q = ∫ D per term (over each element for IDA's banded difference quotients, over the gap
     for the analytic Newton),  ∂_t W = V σ(L),  ∂_t Q_wall = ½A · (θ-row reaction).
 All pointwise physics comes from `MaterialModel` at the quadrature points.

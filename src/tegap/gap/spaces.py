@@ -47,8 +47,10 @@ def lobatto(order: int) -> tuple[np.ndarray, np.ndarray]:
 
     The P2 θ equation uses it for its mass and reaction terms: the mass is then diagonal (lumped) and
     the reaction −r_m h(θ)(θ − f²γ̇²) acts at the θ dofs, which keeps θ ≥ 0 where a consistent P2 mass
-    let θ dip below zero (−5e-8 near a shear-wave front). P1 keeps the consistent mass and Gauss points:
-    lumping it cost 4–5x more Jacobian evaluations on the S1 band (front propagation).
+    let θ dip below zero (−5e-8 near a shear-wave front). P1 keeps the consistent mass and Gauss points
+    where the healing length is resolved (lumping it cost 4–5x more Jacobian evaluations on the S1
+    band) and lumps otherwise (`tegap.gap.problem.lumped_theta_p1`; D = 0 took θ to −4e-3 at a band
+    edge).
     """
     if order == 1:
         return np.array([[0.0, 1.0]]), np.array([0.5, 0.5])

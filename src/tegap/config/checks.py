@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 from typing import Any
 
 from tegap.config import schema as s
@@ -198,8 +199,66 @@ def _profile_positions(p: s.Profile) -> list[tuple[str, float]]:
     return out
 
 
+_PROFILE_VALUE_KEYS = ("value", "left", "right", "inside", "outside")
+
+
+def _profile_values(p: s.Profile) -> list[tuple[str, float]]:
+    """(key, value) of every level a profile takes (its extremes: every profile type interpolates
+    between them)."""
+    out = [(k, getattr(p, k)) for k in _PROFILE_VALUE_KEYS if getattr(p, k) is not None]
+    if p.values is not None:
+        out += [(f"value[{i}]", v) for i, v in enumerate(p.values)]
+    return out
+
+
+def _check_nonnegative(value: float | s.Profile, path: str, what: str) -> None:
+    if isinstance(value, s.Profile):
+        pairs = [(_j(path, k), v) for k, v in _profile_values(value)]
+    else:
+        pairs = [(path, value)]
+    for where, v in pairs:
+        if v < 0:
+            raise CaseError(
+                f"{what} must be ≥ 0", path=where, value=v, has_value=True, allowed="≥ 0"
+            )
+
+
+def _check_density_range(d: s.Density) -> None:
+    """ρ₂ ≥ 0 and K(ρ₂), λ(ρ₂) > 0 over the profile's range (MODEL.md §2.6; a law is linear,
+    exponential or piecewise linear, so its extremes on [min ρ₂, max ρ₂] are at the ends or the knots)."""
+    path = "material.density.profile"
+    _check_nonnegative(d.profile, path, "the structure density ρ₂")
+    levels = [v for _, v in _profile_values(d.profile)]
+    lo, hi = min(levels), max(levels)
+    for name, law in (("K", d.K), ("lambda1", d.lambda1)):
+        lpath = f"material.density.{name}"
+        if law.law == "linear":  # tables are > 0 by the schema, exponentials always
+            for rho2 in (lo, hi):
+                scale = 1.0 + law.slope * (rho2 - 1.0)
+                if not scale > 0:
+                    raise CaseError(
+                        f"{name}(ρ₂) = {name}·(1 + slope·(ρ₂ − 1)) must be > 0; at ρ₂ = {rho2:g} "
+                        f"(a level of {path}) the factor is {scale:g}",
+                        path=f"{lpath}.slope",
+                        value=law.slope,
+                        has_value=True,
+                        allowed=f"1 + slope·(ρ₂ − 1) > 0 for ρ₂ in [{lo:g}, {hi:g}]",
+                    )
+
+
+_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.+ -]*")
+
+
 def check_case(case: s.Case) -> None:
     """Rules that involve several sections."""
+    if not _NAME.fullmatch(case.name) or case.name.endswith(" "):
+        raise CaseError(
+            "the name is the default output folder runs/<name>/: one folder name, no path",
+            path="name",
+            value=case.name,
+            has_value=True,
+            allowed="letters, digits, _ . + - and inner spaces, not starting with '.', '-' or ' '",
+        )
     m = case.material
     gap = case.gap
     L = gap.L if gap is not None else None
@@ -221,6 +280,9 @@ def check_case(case: s.Case) -> None:
             has_value=True,
             allowed="> 0",
         )
+    _check_nonnegative(case.initial.T_m, "initial.T_m", "the meso-temperature T_m")
+    if m.density is not None:
+        _check_density_range(m.density)
     profiles: list[tuple[str, s.Profile]] = []
     if m.density is not None:
         profiles.append(("material.density.profile", m.density.profile))

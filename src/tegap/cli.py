@@ -46,7 +46,9 @@ def _parser() -> argparse.ArgumentParser:
         )
         q.add_argument("--quiet", action="store_true", help="no progress output")
         q.add_argument("--resume", action="store_true", help="continue an interrupted run or sweep")
-        q.add_argument("--workers", type=int, default=None, help="sweep: local worker processes")
+        q.add_argument(
+            "--workers", type=_positive_int, default=None, help="sweep: local worker processes"
+        )
         q.add_argument("--scheduler", default=None, help="sweep: Dask scheduler address or 'local'")
         q.add_argument("--no-plots", action="store_true", help="skip the figures")
 
@@ -107,6 +109,9 @@ def _cmd_check(args: argparse.Namespace) -> int:
     case = load_case(args.case, args.set)
     sys.stdout.write(dump_case(case, __version__))
     sys.stdout.write(f"# solver chosen: {choose_solver(case)}\n")
+    if case.drive.control == "rate":
+        what = "wall velocity V" if case.gap is not None else "shear rate γ̇ (V = 2γ̇L in a gap)"
+        sys.stdout.write(f"# drive.value is the {what}\n")
     return 0
 
 
@@ -142,8 +147,13 @@ def _cmd_run(
         if not args.quiet:
             print(f"{case.name}: sweep of {len(result.rows)} points ok → {result.out_dir}")
         return 0
-    from tegap.run import run_case
+    from tegap.run import already_finished, run_case
 
+    out = args.out or str(Path("runs") / case.name)
+    if args.resume and already_finished(case, out) is not None:
+        if not args.quiet:
+            print(f"{case.name}: ok (already finished, nothing to resume) → {out}")
+        return 0
     summary = run_case(
         case,
         args.out,
@@ -152,7 +162,6 @@ def _cmd_run(
         plots=False if args.no_plots else None,
     )
     if not args.quiet:
-        out = args.out or str(Path("runs") / case.name)
         print(f"{case.name}: {summary.get('status', 'ok')} → {out}")
     return 0
 
@@ -174,9 +183,25 @@ def _cmd_plot(args: argparse.Namespace) -> int:
     return 0
 
 
+def _positive_int(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"must be a whole number ≥ 1, found {text!r}")
+    return n
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     logging.basicConfig(level=logging.WARNING, format="tegap: %(message)s")
+    logging.captureWarnings(
+        True
+    )  # numpy's RuntimeWarnings as one "tegap:" line, silenced by --quiet
     args = _parser().parse_args(argv)
+    if getattr(args, "quiet", False):
+        for name in ("py.warnings", "distributed", "tornado", "bokeh"):
+            logging.getLogger(name).setLevel(logging.ERROR)
     restore = interrupt.install() if args.command in ("run", "sweep") else (lambda: None)
     try:
         if args.command == "list":

@@ -84,6 +84,7 @@ class RunFailure(Exception):
         self.y = y
         self.field = field
         self.kind = kind
+        self.stats: dict = {}  # counters up to the failure (summary.json stats), where known
         super().__init__(self.render())
 
     def render(self) -> str:

@@ -22,14 +22,19 @@ log = logging.getLogger(__name__)
 
 
 def choose_solver(case: Case) -> str:
-    """'flow_curve', 'uniform' or 'gap' (MODEL.md §3: `auto` runs uniform cases on the ODE core)."""
+    """'flow_curve', 'uniform' or 'gap'.
+
+    `auto` runs a uniform case on the ODE core (MODEL.md §3) when it is written in uniform form (no
+    `gap:` section, `drive.value` = γ̇); a case with a `gap:` section asks for the gap — its mesh, its
+    profiles, and `drive.value` read as the wall velocity V — and gets the gap solver, so the meaning
+    of `drive.value` and the outputs never depend on which solver `auto` picked."""
     if case.flow_curve is not None:
         return "flow_curve"
     if case.solver == "gap":
         return "gap"
     if case.solver == "uniform":
         return "uniform"
-    return "uniform" if is_uniform(case) else "gap"
+    return "uniform" if case.gap is None and is_uniform(case) else "gap"
 
 
 class Progress:
@@ -109,6 +114,10 @@ def run_case(
 
     out = Path(out_dir) if out_dir is not None else Path("runs") / case.name
     kind = choose_solver(case)
+    if resume:
+        done = already_finished(case, out)
+        if done is not None:
+            return done
     writer = OutputObserver(out, case, __version__, resume=resume)
     recorder = Recorder()
     progress = Progress(quiet=quiet)
@@ -122,8 +131,21 @@ def run_case(
     try:
         final = solve(case, observer, **kwargs)
     except RunFailure as failure:
+        writer.summary_extra["stats"] = {"wall_time_s": time.perf_counter() - t0}
         observer.fail(failure)
         raise
+    except (
+        ArithmeticError,
+        MemoryError,
+    ) as exc:  # overflow, out of memory: a failed run, not a crash
+        failure = RunFailure(
+            f"numerical failure ({type(exc).__name__}: {exc or 'no message'}); check the drive and "
+            "the material parameters for values far outside the physical range",
+            kind="numerical",
+        )
+        writer.summary_extra["stats"] = {"wall_time_s": time.perf_counter() - t0}
+        observer.fail(failure)
+        raise failure from exc
     except KeyboardInterrupt:
         observer.fail(RunFailure("interrupted by the user", kind="interrupted"))
         raise
@@ -140,6 +162,17 @@ def run_case(
     if want_plots:
         _plot(out, recorder.frames)
     return writer.summary
+
+
+def already_finished(case: Case, out: str | Path) -> dict | None:
+    """The summary in `out` if it is the finished run of this very case, else None. --resume on a run that finished with this very case: nothing to do, its outputs stay as they are."""
+    from tegap.config import dump_case
+    from tegap.io.rundir import finished_summary
+
+    summary = finished_summary(out, dump_case(case, __version__))
+    if summary is not None:
+        log.info("--resume: %s already holds the finished run of this case; nothing to do", out)
+    return summary
 
 
 def _plot(out: Path, frames: list[Frame]) -> None:

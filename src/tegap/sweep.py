@@ -92,7 +92,10 @@ def sweep_points(
     if case.sweep is not None:
         swept += list(case.sweep.params)
         zipped = zipped or case.sweep.zip
-    swept += [parse_param(p) for p in params]
+    try:
+        swept += [parse_param(p) for p in params]
+    except CaseError as exc:
+        raise exc.with_file(source or "<case>") from None
     if not swept:
         raise CaseError("nothing to sweep", file=source)
     keys = [k for k, _ in swept]
@@ -158,16 +161,9 @@ def _read_summary(folder: Path) -> dict | None:
 def _finished(point: SweepPoint, out_dir: Path) -> dict | None:
     """The point's summary if it finished with the same resolved case (for --resume)."""
     from tegap import __version__
+    from tegap.io.rundir import finished_summary
 
-    folder = out_dir / point.folder
-    summary = _read_summary(folder)
-    if not summary or summary.get("status") != "ok":
-        return None
-    try:
-        same = (folder / "case.yaml").read_text() == dump_case(point.case(), __version__)
-    except OSError:
-        return None
-    return summary if same else None
+    return finished_summary(out_dir / point.folder, dump_case(point.case(), __version__))
 
 
 def flatten(summary: dict) -> dict[str, Any]:
@@ -247,7 +243,15 @@ class _Bar:
         sys.stderr.flush()
 
 
-def _executor(workers: int | None, scheduler: str | None):
+def _dask_logs(level: int) -> None:
+    """Dask sets its loggers to INFO when imported (cluster start-up chatter on stderr): raise every
+    one of them to `level` (WARNING; ERROR with --quiet). tegap's own progress is unaffected."""
+    for name in list(logging.root.manager.loggerDict):
+        if name.split(".")[0] in ("distributed", "tornado", "bokeh"):
+            logging.getLogger(name).setLevel(level)
+
+
+def _executor(workers: int | None, scheduler: str | None, quiet: bool = False):
     """(submit, close): a callable that submits run_point and returns a concurrent future."""
     if scheduler:
         try:
@@ -256,6 +260,7 @@ def _executor(workers: int | None, scheduler: str | None):
             raise CaseError(
                 "--scheduler needs Dask distributed: pip install 'tegap[dask]'", path="--scheduler"
             ) from None
+        _dask_logs(logging.ERROR if quiet else logging.WARNING)
         if scheduler == "local":
             cluster = LocalCluster(
                 n_workers=workers or os.cpu_count() or 1,
@@ -263,11 +268,21 @@ def _executor(workers: int | None, scheduler: str | None):
                 processes=True,
                 dashboard_address=None,
                 host="127.0.0.1",
+                silence_logs=logging.ERROR if quiet else logging.WARNING,
             )
             client = Client(cluster)
         else:
             cluster = None
-            client = Client(scheduler)
+            try:
+                client = Client(scheduler, timeout="20s")
+            except (OSError, ValueError, TypeError) as exc:  # TimeoutError is an OSError
+                raise CaseError(
+                    f"cannot reach the Dask scheduler ({type(exc).__name__}: {exc})",
+                    path="--scheduler",
+                    value=scheduler,
+                    has_value=True,
+                    allowed="'local', or the address of a running scheduler (tcp://host:8786)",
+                ) from None
 
         def submit(fn: Callable, *args: Any):
             return client.submit(fn, *args, pure=False)
@@ -298,7 +313,6 @@ def run_sweep(
     """Run every point (skipping finished ones with `resume`), write `sweep.csv` as points finish and
     the sweep figures at the end."""
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     rows: dict[int, dict] = {}
     todo = []
     for pt in points:
@@ -310,7 +324,13 @@ def run_sweep(
     if resume:
         log.info("resume: %d of %d points already finished", len(rows), len(points))
     bar = _Bar(len(todo), quiet)
-    submit, close, kind = _executor(workers, scheduler)
+    try:
+        submit, close, kind = _executor(workers, scheduler, quiet)
+    except CaseError as exc:
+        raise exc.with_file((points[0].source if points else None) or "<case>") from None
+    out.mkdir(
+        parents=True, exist_ok=True
+    )  # after the executor: a scheduler not reached leaves nothing
     try:
         if submit is None:
             for pt in todo:

@@ -171,6 +171,9 @@ def test_resume_refuses_a_checkpoint_with_another_layout(tmp_path, reference):
 
     out = tmp_path / "out"
     shutil.copytree(reference, out)
+    summary = json.loads((out / "summary.json").read_text())
+    summary["status"] = "failed"  # as an interrupted run leaves it (a finished one is not resumed)
+    (out / "summary.json").write_text(json.dumps(summary))
     ck = read_checkpoint(out / "checkpoint.npz")
     assert len(ck.meta["layout"]) == 16  # the solver records it
     meta = {k: v for k, v in ck.meta.items() if k != "layout"}  # as an older version wrote it

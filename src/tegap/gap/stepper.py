@@ -225,7 +225,15 @@ class Stepper:
         if pos is None and y is not None:
             pos, fld = _locate(self.P, y, yp, self.rtol, self.atol)
             field_ = field_ or fld
-        return RunFailure(reason, t=t, y=pos, field=field_, kind=kind)
+        failure = RunFailure(reason, t=t, y=pos, field=field_, kind=kind)
+        failure.stats = self.stats_so_far()
+        return failure
+
+    def stats_so_far(self) -> dict:
+        """The counters of `summary.json` stats up to now (for a run that stops early):
+        steps, residual evaluations, Jacobian evaluations."""
+        jac = self.newton.stats.jac_evals if self.newton is not None else None
+        return {"steps": self.steps, "rhs_evals": self.R.calls, "jac_evals": jac}
 
     def _check_theta(self, t, y):
         th = y[self.P.layout.theta]
@@ -233,13 +241,15 @@ class Stepper:
         i = int(np.argmin(th))
         if th[i] < -tol:
             pos = float(self.P.layout.pos[self.P.layout.theta[i]])
-            raise RunFailure(
+            failure = RunFailure(
                 f"meso-temperature θ = T_m² < 0 ({th[i]:.3g})",
                 t=t,
                 y=pos,
                 field="T_m",
                 kind="theta_negative",
             )
+            failure.stats = self.stats_so_far()
+            raise failure
 
     def _set_walls(self, t: float, y: np.ndarray) -> None:
         P = self.P

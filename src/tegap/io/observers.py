@@ -115,9 +115,28 @@ class OutputObserver:
         atomic_write_text(self.case_path, dump_case(self.case, self.version))
         self._case_written = True
 
+    def _clear_previous(self) -> None:
+        """A fresh run into a folder that holds an earlier run: remove that run's outputs (its VTU
+        frames, checkpoint, summary, history, figures), so none of them pass for this run's. Only
+        tegap's own file names are touched; anything else in the folder stays."""
+        d = self.out_dir
+        if not d.is_dir():
+            return
+        stale = [d / SUMMARY_NAME, d / CHECKPOINT_NAME, self.history_path, d / "profiles.pvd"]
+        stale += sorted(d.glob("profiles_*.vtu")) + sorted((d / "figures").glob("*.png"))
+        removed = 0
+        for path in stale:
+            if path.is_file():
+                path.unlink()
+                removed += 1
+        if removed:
+            log.info("%s: removed %d output files of an earlier run", d, removed)
+
     def start(self, meta: RunMeta) -> None:
         self.meta = meta
         self.recorder.start(meta)
+        if not self.resume:
+            self._clear_previous()
         self._write_case()
         if meta.columns:
             self._history = HistoryWriter(self.history_path, meta.columns, resume=self.resume)
@@ -194,5 +213,8 @@ class OutputObserver:
                 **{k: last.scalars[k] for k in keys if k in last.scalars},
             }
             summary["t_reached"] = last.t
+            if "energy_residual" in last.scalars:  # the budget as of the last output frame
+                summary["energy"] = {"residual": last.scalars["energy_residual"], "t": last.t}
+        summary["stats"].update(getattr(failure, "stats", None) or {})
         self._write(summary)
         log.info("run failed (%s): %s", summary["reason"], self.summary_path)

@@ -55,6 +55,20 @@ def _scalars_at(history: dict[str, np.ndarray] | None, t: float) -> dict[str, fl
     return {k: float(v[i]) for k, v in history.items()}
 
 
+def finished_summary(run_dir: str | os.PathLike[str], resolved_case: str) -> dict[str, Any] | None:
+    """The summary of `run_dir` if it holds a finished run ("ok") of exactly this resolved case
+    (`case.yaml` equal to `resolved_case`, tegap version line included), else None (for --resume)."""
+    d = Path(run_dir)
+    try:
+        summary = read_summary(d / "summary.json")
+        same = (d / "case.yaml").read_text(encoding="utf-8") == resolved_case
+    except (OSError, ValueError):
+        return None
+    if not isinstance(summary, dict) or summary.get("status") != "ok" or not same:
+        return None
+    return summary
+
+
 def load_run(run_dir: str | os.PathLike[str], *, frames: bool = True) -> RunData:
     """Load the files of `run_dir`; with `frames`, every .vtu of `profiles.pvd` as a Frame."""
     d = Path(run_dir)

@@ -106,10 +106,18 @@ def _yield_event(system: UniformSystem, case):
     return margin
 
 
+def drive_scale(case) -> float:
+    """γ̇ per unit of `drive.value`: 1, except under rate control in a case with a `gap:` section, whose
+    value is the wall velocity V = 2γ̇L (MODEL.md §1): then 1/(2L). Stress is Σ either way."""
+    if case.gap is not None and case.drive.control == "rate":
+        return 1.0 / (2.0 * case.gap.L)
+    return 1.0
+
+
 def solve(case, observer) -> Final:
     """Run a uniform case; see the module docstring. Returns `tegap.results.Final`."""
     wall0 = _time.perf_counter()
-    drive = DriveSignal.from_config(case.drive)
+    drive = DriveSignal.from_config(case.drive, drive_scale(case))
     system = make_system(case, drive)
     observer.start(RunMeta(case, "uniform", COLUMNS))
     t_out = output_times(case.output.times, case.time.t_end)

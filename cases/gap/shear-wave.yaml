@@ -22,7 +22,7 @@ time:
   rtol: 1.0e-6
   atol: 1.0e-8
 output:
-  times: {count: 513}   # 32 per period
+  times: {count: 513}   # 513 equal intervals (514 frames incl. t = 0): about 32 per period
   vtu: false
 analysis:
   wave: {field: v, periods: 2.0, window: [8.0, 16.0]}

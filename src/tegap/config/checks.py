@@ -66,7 +66,13 @@ def _check_elasticity(e: s.Elasticity, path: str) -> None:
 def _check_profile(p: s.Profile, path: str) -> None:
     _needs(p, p.type, _PROFILE_NEEDS, path)
     if p.type == "band" and not p.y1 < p.y2:
-        raise CaseError("band needs y1 < y2", path=_j(path, "y2"), value=p.y2, has_value=True)
+        raise CaseError(
+            "band needs y1 < y2",
+            path=_j(path, "y2"),
+            value=p.y2,
+            has_value=True,
+            allowed=f"> y1 = {p.y1:g}",
+        )
     if p.type == "table":
         if len(p.y) != len(p.values) or len(p.y) < 2:
             raise CaseError(
@@ -98,6 +104,7 @@ def _check_drive(d: s.Drive, path: str) -> None:
             path=path or "drive",
             value=given,
             has_value=True,
+            allowed="one of value | protocol | oscillation",
         )
     if d.protocol is not None:
         if not d.protocol:
@@ -119,7 +126,11 @@ def _check_times(o: s.OutputTimes, path: str) -> None:
     given = [k for k in ("every", "list", "log", "count") if getattr(o, k) is not None]
     if len(given) != 1:
         raise CaseError(
-            "needs exactly one of every, list, log, count", path=path, value=given, has_value=True
+            "needs exactly one of every, list, log, count",
+            path=path,
+            value=given,
+            has_value=True,
+            allowed="one of every | list | log | count",
         )
     if o.list is not None:
         if not o.list or any(b <= a for a, b in zip(o.list, o.list[1:])) or o.list[0] < 0:
@@ -128,6 +139,7 @@ def _check_times(o: s.OutputTimes, path: str) -> None:
                 path=_j(path, "list"),
                 value=list(o.list),
                 has_value=True,
+                allowed="[t0, t1, ...] with 0 ≤ t0 < t1 < ...",
             )
 
 
@@ -138,6 +150,7 @@ def _check_decay(d: s.DecayLength, path: str) -> None:
             path=_j(path, "window"),
             value=list(d.window),
             has_value=True,
+            allowed="[start, end], 0 ≤ start < end",
         )
 
 

@@ -69,7 +69,13 @@ def _number(value: Any, path: str, meta: typing.Mapping[str, Any], integer: bool
         )
     if integer:
         if float(value) != int(value):
-            raise CaseError("must be an integer", path=path, value=value, has_value=True)
+            raise CaseError(
+                "must be an integer",
+                path=path,
+                value=value,
+                has_value=True,
+                allowed="a whole number" + (_range_text(meta) or "a finite number")[15:],
+            )
         value = int(value)
     else:
         value = float(value)
@@ -110,11 +116,24 @@ def convert(tp: Any, value: Any, path: str, meta: typing.Mapping[str, Any] | Non
         return _number(value, path, meta, integer=True)
     if tp is bool:
         if not isinstance(value, bool):
-            raise CaseError("must be true or false", path=path, value=value, has_value=True)
+            raise CaseError(
+                "must be true or false",
+                path=path,
+                value=value,
+                has_value=True,
+                allowed="true | false",
+            )
         return value
     if tp is str:
         if not isinstance(value, str):
-            raise CaseError("must be a string", path=path, value=value, has_value=True)
+            choices = meta.get("choices")
+            raise CaseError(
+                "must be a string",
+                path=path,
+                value=value,
+                has_value=True,
+                allowed=" | ".join(choices) if choices else "a string",
+            )
         choices = meta.get("choices")
         if choices and value not in choices:
             raise CaseError(
@@ -129,7 +148,9 @@ def convert(tp: Any, value: Any, path: str, meta: typing.Mapping[str, Any] | Non
     if origin is tuple:
         args = typing.get_args(tp)
         if not isinstance(value, (list, tuple)):
-            raise CaseError("must be a list", path=path, value=value, has_value=True)
+            raise CaseError(
+                "must be a list", path=path, value=value, has_value=True, allowed=_describe(tp)
+            )
         if len(args) == 2 and args[1] is Ellipsis:
             return tuple(convert(args[0], v, f"{path}[{i}]", meta) for i, v in enumerate(value))
         if len(value) != len(args):
@@ -194,7 +215,16 @@ def build(cls: type, raw: Any, path: str = "") -> Any:
     if cls is Sweep:
         return _build_sweep(raw, path)
     if not isinstance(raw, dict):
-        raise CaseError("must be a mapping", path=path or "<top level>", value=raw, has_value=True)
+        raise CaseError(
+            "must be a mapping",
+            path=path or "<top level>",
+            value=raw,
+            has_value=True,
+            allowed="a mapping of keys: "
+            + ", ".join(
+                yaml_name(cls, f.name) for f in dataclasses.fields(cls) if f.name != "source"
+            ),
+        )
     raw = _preprocess(cls, raw, path)
     hints = _hints(cls)
     fields = {f.name: f for f in dataclasses.fields(cls) if f.name != "source"}

@@ -265,7 +265,9 @@ class LogTimes:
 
 @dataclass(frozen=True)
 class OutputTimes:
-    """Exactly one of every / list / log / count (count = evenly spaced, the default 200)."""
+    """Exactly one of every / list / log / count. Every kind adds t = 0 and t_end: `count: N` is N equal
+    intervals (N + 1 frames; the default 200), `log: {from, count: N}` N log-spaced times from `from` to
+    t_end plus t = 0, `every: Δ` the multiples of Δ up to t_end."""
 
     every: float | None = field_(None, gt=0)
     list: tuple[float, ...] | None = field_(None)

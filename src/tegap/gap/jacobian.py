@@ -258,6 +258,7 @@ class JacobianPlan:
                 keys.append(g.key)
                 D += g.npoints
         self._keys = keys
+        self._offset = offset
         self._npoints = {g.key: g.npoints for g in groups if g.key is not None}
 
         # ---- row replacements (Dirichlet rows → unit rows) and row copies (wall work and heat)
@@ -351,6 +352,10 @@ class JacobianPlan:
         # P1 elements (the conversion is one counting pass)
         self.Gy, self.Gp = _csc(parts[False], nu, nxt).tocsr(), _csc(parts[True], nu, nxt)
         self._nu = nu
+        self._n_base = D
+        # d is rewritten in place at every evaluation: at 10⁵ P1 elements it holds 2·10⁶ numbers, and
+        # building it by two concatenations took 25 ms of a 45 ms evaluation (fresh pages each time)
+        self._d = np.zeros(nxt)
 
     # ------------------------------------------------------------------ evaluation
     def coefficients(self, t: float, y: np.ndarray, yp: np.ndarray) -> dict[str, np.ndarray]:
@@ -435,14 +440,15 @@ class JacobianPlan:
     def coefficient_vector(
         self, t: float, y: np.ndarray, yp: np.ndarray, sigma_L: float | None = None
     ) -> np.ndarray:
-        """d with J's slot values = (Gy d, Gp d) (see `values`)."""
+        """d with J's slot values = (Gy d, Gp d) (see `values`): [1, the partials in key order, the
+        row copies]. The plan's own buffer, overwritten by the next call."""
         R, P = self.R, self.P
         c = self.coefficients(t, y, yp)
-        parts = [np.ones(1)]
+        d = self._d
+        d[0] = 1.0
         for k in self._keys:
-            v = np.broadcast_to(np.asarray(c[k], dtype=float), (self._npoints[k],))
-            parts.append(v)
-        base = np.concatenate(parts)
+            o = self._offset[k]
+            d[o : o + self._npoints[k]] = c[k]  # a number broadcasts
         drive = float(P.drive.value(t))
         if P.control == "rate":
             if sigma_L is None:
@@ -451,10 +457,13 @@ class JacobianPlan:
         else:
             sgn = float(np.sign(float(y[R.vL]) * drive))
         factor = {"-V": -drive, "-|V|": -sgn * drive, "-A/2": -R.half_A}
-        extra = [factor[f] * base[idx] for idx, f in self._copies]
+        o = self._n_base
+        for idx, f in self._copies:
+            np.multiply(d[idx], factor[f], out=d[o : o + len(idx)])
+            o += len(idx)
         if P.control == "stress":
-            extra.append(np.array([-drive, -sgn * drive]))
-        return np.concatenate([base, *extra]) if extra else base
+            d[o : o + 2] = (-drive, -sgn * drive)
+        return d
 
     def matrix(self, t: float, y: np.ndarray, yp: np.ndarray, cj: float) -> sp.csr_matrix:
         """J as a CSR matrix (duplicates summed)."""

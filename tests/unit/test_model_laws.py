@@ -154,3 +154,19 @@ def test_values_without_derivatives_are_the_same_values(relax, rng):
             assert set(s) == {"sig", "sig_d"}
             np.testing.assert_array_equal(s["sig"], s_full["sig"])
             np.testing.assert_array_equal(s["sig_d"], s_full["sig_d"])
+
+
+@pytest.mark.parametrize("n", [0.1, 0.2, 0.5, 1.0, 1.5])
+def test_smoothed_power_has_no_offset(n):
+    """T_mⁿ = θ^{n/2} smoothed near θ = 0 only: relative error ≲ θ_reg/θ (the former
+    (θ+θ_reg)^{n/2} − θ_reg^{n/2} was off by θ_reg^{n/2}: 6 % at T_m = 1 for n = 0.1)."""
+    reg = 1e-24
+    th = np.array([1e-16, 1e-8, 0.04, 1.0, 9.0])
+    g, dg = relaxation.power(th, n, 3.0, theta_reg=reg)
+    exact = 3.0 * th ** (n / 2)
+    assert np.allclose(g, exact, rtol=10 * reg / th.min(), atol=0.0)
+    assert np.allclose(dg, 3.0 * (n / 2) * th ** (n / 2 - 1), rtol=1e-6)
+    g0, dg0 = relaxation.power(np.zeros(1), n, 3.0, theta_reg=reg)  # finite slope at θ = 0
+    assert g0[0] == 0.0 and np.isfinite(dg0[0]) and dg0[0] > 0
+    fine = np.geomspace(1e-30, 10.0, 400)
+    assert np.all(np.diff(relaxation.power(fine, n, 3.0, theta_reg=reg)[0]) > 0)  # monotone

@@ -42,7 +42,7 @@ class Relaxation:
     """Relaxation rate 1/τ(T_m), Eq. (9a), (11) (MODEL.md §2.5).
 
     constant: 1/τ = 1/tau · power: 1/τ = lambda·T_mⁿ · hybrid: 1/τ = λ₁T_m²/(T₀+T_m) ·
-    herschel_bulkley: 1/τ = λ₁T_m[1+(T_m/T₀)ⁿ]. `theta_reg` smooths T_m = √(θ+θ_reg) − √θ_reg for laws
+    herschel_bulkley: 1/τ = λ₁T_m[1+(T_m/T₀)ⁿ]. `theta_reg` smooths θ^p (p < 1) as θ·(θ+θ_reg)^(p−1) for laws
     whose derivative in θ is singular at θ = 0 (power with n < 2, herschel_bulkley); units of θ (rate²).
     """
 

@@ -24,19 +24,25 @@ def constant(theta: ArrayLike, tau: float, scale: ArrayLike = 1.0) -> tuple[np.n
 
 
 def _smooth_power(th: np.ndarray, p: float, reg: float) -> tuple[np.ndarray, np.ndarray]:
-    """(θ + θ_reg)^p − θ_reg^p and its θ-derivative: T_m^{2p} with a finite slope at θ = 0."""
+    """θ^p = T_m^{2p} for p < 1 with a finite slope at θ = 0: θ·(θ + θ_reg)^{p−1}, and its θ-derivative
+    (θ + θ_reg)^{p−2}·(pθ + θ_reg) (> 0: monotone; = θ_reg^{p−1} at θ = 0).
+
+    The relative error is (1 − p)·θ_reg/θ: it vanishes wherever θ ≫ θ_reg, for every p. The former
+    (θ + θ_reg)^p − θ_reg^p was off by θ_reg^p in absolute terms — 10^(−12n) for T_mⁿ at the default
+    θ_reg = 1e-24: 6 % of 1/τ at T_m = 1 for n = 0.1 (σ off by 4.9 %, measured by black-box QA
+    against an independent integration), 0.3 % for n = 0.2."""
     if reg == 0.0 or p >= 1.0:
         val = th**p
         der = p * th ** (p - 1.0) if p >= 1.0 else p * np.where(th > 0, th, np.inf) ** (p - 1.0)
         return val, der
     base = th + reg
-    return base**p - reg**p, p * base ** (p - 1.0)
+    return th * base ** (p - 1.0), base ** (p - 2.0) * (p * th + reg)
 
 
 def power(
     theta: ArrayLike, n: float, lam: float, scale: ArrayLike = 1.0, theta_reg: float = 1e-24
 ) -> tuple[np.ndarray, np.ndarray]:
-    """1/τ = λ_n T_mⁿ, Eq. (9a): with T_mⁿ = θ^{n/2} smoothed as (θ+θ_reg)^{n/2} − θ_reg^{n/2}."""
+    """1/τ = λ_n T_mⁿ, Eq. (9a): with T_mⁿ = θ^{n/2} smoothed as θ·(θ+θ_reg)^{n/2−1} (`_smooth_power`)."""
     th = _pos(theta)
     val, der = _smooth_power(th, 0.5 * n, theta_reg)
     pref = lam * np.asarray(scale, dtype=float)

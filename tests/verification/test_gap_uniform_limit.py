@@ -122,3 +122,70 @@ def test_gap_equals_uniform_core():
     assert np.allclose(tu, tg)
     np.testing.assert_allclose(rg.column("wall_stress"), ru.column("sigma"), rtol=1e-5, atol=1e-8)
     np.testing.assert_allclose(rg.column("T_m_mean"), ru.column("T_m"), rtol=1e-5, atol=1e-8)
+
+
+def _critical_case(control: str, solver: str) -> dict:
+    """Constant τ, small strain: the steady state of Σᵢ is γ̇ᵢ = Σᵢ/(Kτ + η), ε = γ̇ᵢτ, T_m = fγ̇ᵢ
+    (Eq. (5) small-strain limit); of a rate Vᵢ: γ̇ᵢ = Vᵢ/(2L)."""
+    before, value = (0.3, 0.15) if control == "stress" else (0.8, 0.4)
+    return {
+        "name": "critical",
+        "solver": solver,
+        "material": {
+            "K": K,
+            "eta": ETA,
+            "corotational": False,
+            "relaxation": {"law": "constant", "tau": 0.5},
+            "meso": {"r_m": RM, "f": F},
+        },
+        "gap": {"L": 2.0, "elements": 4},
+        "drive": {"control": control, "value": value, "initial_value": before},
+        "initial": {"critical": True},
+        "time": {"t_end": 1.0, "rtol": 1e-9, "atol": 1e-12},
+        "output": {"times": {"every": 0.5}, "plots": False},
+    }
+
+
+@pytest.mark.parametrize("control", ["rate", "stress"])
+def test_critical_start_is_the_state_of_the_drive_before_t0(control):
+    """`initial.critical` starts in the steady state of `drive.initial_value` on both solvers (the
+    gap used the value after t = 0: T_m(0) 0.99 instead of 4.06 in black-box QA)."""
+    from tegap import uniform
+
+    raw = _critical_case(control, "gap")
+    before = raw["drive"]["initial_value"]
+    gd_before = before / (K * 0.5 + ETA) if control == "stress" else before / (2 * 2.0)
+    rg, ru = Recorder(), Recorder()
+    gap.solve(case_from_dict(raw), rg)
+    uniform.solve(case_from_dict({**raw, "solver": "uniform"}), ru)
+    assert rg.column("T_m_mean")[0] == pytest.approx(F * gd_before, rel=1e-9)
+    assert ru.column("T_m")[0] == pytest.approx(F * gd_before, rel=1e-9)
+    assert rg.column("eps_e_mean")[0] == pytest.approx(gd_before * 0.5, rel=1e-9)
+    np.testing.assert_allclose(rg.column("wall_stress"), ru.column("sigma"), rtol=1e-6)
+    np.testing.assert_allclose(rg.column("T_m_mean"), ru.column("T_m"), rtol=1e-6)
+
+
+def test_frame_at_a_stress_jump_carries_the_state_after_it():
+    """Uniform core: at a protocol jump that is an output time the row holds the post-jump γ̇
+    (σ = σ^e + ηγ̇ with the new Σ), as the gap's frame does; no rows at jumps that are not output
+    times."""
+    from tegap import uniform
+
+    raw = _raw("stress", False)  # Σ 0.5 → 0.2 at t = 1.5, outputs every 0.25
+    raw["output"] = {"times": {"list": [0.5, 1.0, 1.5, 2.0, 2.2, 3.0]}}
+    raw["drive"]["protocol"] = [
+        {"until": 1.5, "value": 0.5},
+        {"until": 2.7, "value": 0.2},
+        {"until": 3.0, "value": 0.3},
+    ]  # 2.7: a jump between outputs
+    ru, rg = Recorder(), Recorder()
+    uniform.solve(case_from_dict(raw), ru)
+    gap.solve(case_from_dict({**raw, "solver": "gap"}), rg)
+    t = ru.column("t")
+    np.testing.assert_allclose(t, [0.0, 0.5, 1.0, 1.5, 2.0, 2.2, 3.0])
+    k = int(np.argmin(np.abs(t - 1.5)))
+    assert ru.column("sigma")[k] == pytest.approx(0.2)
+    gd = (0.2 - K * ru.column("eps_e")[k]) / ETA
+    assert ru.column("gamma_dot")[k] == pytest.approx(gd, rel=1e-9)
+    # homogeneous gap, L = 1: V = 2γ̇L
+    np.testing.assert_allclose(rg.column("wall_velocity") / 2.0, ru.column("gamma_dot"), rtol=1e-5)

@@ -1,9 +1,10 @@
 """Initial state of the gap problem (`initial:` section; MODEL.md §2, §4 U1).
 
 ε, ε_d and T_m: numbers or profiles, interpolated at their dof locations (θ = T_m²). `critical: true`
-starts each point in the steady state of the initial drive: rate control γ̇₀ = V(0)/(2L), T_m = f|γ̇₀|,
+starts each point in the steady state of the drive before t = 0 (`drive.initial_value`, else the
+constant value; as the uniform core): rate control γ̇₀ = V(0⁻)/(2L), T_m = f|γ̇₀|,
 ε from Eq. (5) (co-rotational) or ε = γ̇₀τ (small strain); stress control takes the largest γ̇₀ with
-K(ρ₂)ε^c(γ̇₀) + ηγ̇₀ = Σ(0) (the fluid branch). `perturbation` adds seeded uniform noise in
+K(ρ₂)ε^c(γ̇₀) + ηγ̇₀ = Σ(0⁻) (the fluid branch). `perturbation` adds seeded uniform noise in
 [−a, a] (× the value when relative) to T_m, ε or v (np.random.default_rng(seed): reproducible).
 v starts homogeneous, v = 2γ̇ᵢy, with γ̇ᵢ from the drive *before* t = 0 (`drive.initial_value`, else
 the constant value): a wall that starts from rest needs a protocol or `initial_value: 0`.
@@ -93,21 +94,21 @@ def initial_state(P: GapProblem) -> np.ndarray:
     L = P.L
 
     V0 = float(P.drive.value(0.0))
-    if ini.critical:
+    before = float(P.drive.before)  # the drive for t < 0: `initial_value`, else the constant value
+    if ini.critical:  # the steady state of the drive before t = 0, as the uniform core starts
         if P.control == "rate":
-            e, ed, _, _ = _critical(P, yd, V0 / (2 * L), None)
-            _, _, th, _ = _critical(P, yc, V0 / (2 * L), None)
-            gdi = V0 / (2 * L)
+            e, ed, _, _ = _critical(P, yd, before / (2 * L), None)
+            _, _, th, _ = _critical(P, yc, before / (2 * L), None)
+            gdi = before / (2 * L)
         else:
-            e, ed, _, gdd = _critical(P, yd, None, V0)
-            _, _, th, gdc = _critical(P, yc, None, V0)
+            e, ed, _, gdd = _critical(P, yd, None, before)
+            _, _, th, gdc = _critical(P, yc, None, before)
             gdi = float(np.mean(gdc))
     else:
         e = profiles.field_value(ini.eps_e, yd)
         ed = profiles.field_value(ini.eps_d, yd)
         tm = profiles.field_value(ini.T_m, yc)
         th = tm * tm
-        before = float(P.drive.before)
         if P.control == "rate":
             gdi = before / (2 * L)
         else:

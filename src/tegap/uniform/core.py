@@ -134,20 +134,32 @@ def solve(case, observer) -> Final:
             drift[0] = max(drift[0], d / max(abs(sc["sigma"]), 1e-300))
         observer.frame(Frame(t=float(t), scalars=sc))
 
+    def is_out(t: float) -> bool:
+        return bool(np.any(np.isclose(t_out, t, rtol=1e-12, atol=1e-300)))
+
     legs = segments(t_out, drive.breakpoints(case.time.t_end))
     y = _reimpose_rate(system, 0.0, y)
     emit(0.0, y)
     t_last = 0.0
     extra: dict = {}
-    for leg in legs:
+    for k, leg in enumerate(legs):
         y = _reimpose_rate(system, float(leg[0]), y)
+        if k > 0 and is_out(float(leg[0])):
+            emit(float(leg[0]), y)  # a frame at a jump carries the state after it (as the gap's)
+        t_jump = float(leg[-1]) if k < len(legs) - 1 else None
+
+        def on_output(t: float, yk: np.ndarray, t_jump=t_jump) -> None:
+            if t_jump is not None and t == t_jump:
+                return  # the leg's end is the next leg's start: emitted there, after the jump
+            emit(t, yk)
+
         res = integrate_leg(
             system,
             y,
             leg,
             time=case.time,
             stats=stats,
-            on_output=emit,
+            on_output=on_output,
             event=event_fn,
         )
         y, t_last = res.y_end, res.t_end

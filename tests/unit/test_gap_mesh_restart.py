@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from tegap import gap
 from tegap.config import case_from_dict
@@ -114,6 +115,10 @@ def test_static_yield_stops_and_is_recorded():
     sy = final.extra["static_yield"]
     assert sy is not None and 0.5 < sy["t"] < 1.0  # ε ≈ t reaches sqrt(1/3) ≈ 0.58
     assert final.final["t"] == sy["t"] and rec.frames[-1].t == sy["t"]
+    # the uniform core's keys: on the yield circle ε² + ε_d² = K1/(3K2) (Eq. (18)), homogeneous γ̇ = V/(2L)
+    assert np.hypot(sy["eps_e"], sy["eps_d"]) == pytest.approx(np.sqrt(1 / 3), rel=1e-5)
+    assert sy["gamma_dot"] == pytest.approx(1.0, rel=1e-9)
+    assert sy["sigma"] == pytest.approx(sy["sigma_e"] + 0.1 * 1.0, rel=1e-9)
 
 
 def test_energy_bookkeeping_layout_and_error_test():

@@ -235,6 +235,29 @@ class Stepper:
         jac = self.newton.stats.jac_evals if self.newton is not None else None
         return {"steps": self.steps, "rhs_evals": self.R.calls, "jac_evals": jac}
 
+    def _restart_with_algebraic_rates(self, t0: float, t1: float, y, yp) -> tuple:
+        """Re-initialise IDA at t0 with ẏ of the algebraic unknowns (v for ρ = 0, Dirichlet rows) from
+        a second consistent state at t0 + δ: ẏ_alg ≈ (y_alg(t0 + δ) − y_alg(t0))/δ.
+
+        IDA's initial condition ('yp0') makes y_alg and ẏ_diff consistent but leaves ẏ_alg as given
+        (0), so the first predictor misses v by h·v̇. Where v's tolerance is tight (atol·V_ref of
+        1e-12 on a wall ramping from rest) no step size passes the error test: measured, a rate ramp
+        0 → 3 over 1.3 at rtol 1e-6, atol 1e-12 failed at h = 1.9e-9 and now runs."""
+        alg = np.asarray(self.P.algebraic, dtype=int)
+        dt = 1e-6 * (t1 - t0)
+        guess = y + dt * yp
+        self._set_walls(t0 + dt, guess)
+        ahead = self.ida.init_step(t0 + dt, guess, yp)
+        if not ahead.success:
+            raise self._fail(f"no consistent state just after t = {t0:g}", t0, y, yp)
+        yp = yp.copy()
+        yp[alg] = (ahead.y[alg] - y[alg]) / dt
+        log.info("first step at t = %g retried with the algebraic unknowns' rates", t0)
+        res = self.ida.init_step(t0, y, yp)
+        if not res.success:
+            raise self._fail(f"no consistent initial state: {res.message}", t0, y, yp)
+        return res.y.copy(), res.yp.copy()
+
     def _check_theta(self, t, y):
         th = y[self.P.layout.theta]
         tol = 10.0 * (self.atol + self.rtol * float(np.max(np.abs(th))))
@@ -301,6 +324,7 @@ class Stepper:
                 self._check_theta(t0, y)
                 emit(t0, y, yp)
             t_end_leg = float(leg[-1])
+            y_start, yp_start, retried = y, yp, False
             for t_target in leg[1:]:
                 while True:
                     try:
@@ -318,6 +342,12 @@ class Stepper:
                         raise self._fail(
                             f"floating-point error ({exc})", self._t_seen, y, yp
                         ) from exc
+                    if not res.success and not retried and float(res.t) == t0 and res.status == -3:
+                        # the first step's error test failed down to h_min: the algebraic unknowns'
+                        # rates (v̇, left 0 by IDA's initial condition) are what the predictor lacks
+                        retried = True
+                        y, yp = self._restart_with_algebraic_rates(t0, t_end_leg, y_start, yp_start)
+                        continue
                     if not res.success:
                         raise self._fail(f"IDA: {res.message}", float(res.t), res.y, res.yp)
                     y, yp = res.y.copy(), res.yp.copy()
@@ -337,7 +367,16 @@ class Stepper:
                             f["e"], f["ed"], P.model.K * sq.K, P.model.quartic_K2
                         )
                         i = int(np.argmin(m))
-                        out.static_yield = {"t": te, "y": float(P.quad.y[i])}
+                        sig_e = float(f["st"]["sig"][i])
+                        out.static_yield = {  # the uniform core's keys, plus where in the gap
+                            "t": te,
+                            "y": float(P.quad.y[i]),
+                            "sigma": sig_e + P.model.eta * float(f["gd"][i]),
+                            "sigma_e": sig_e,
+                            "eps_e": float(f["e"][i]),
+                            "eps_d": float(f["ed"][i]),
+                            "gamma_dot": float(f["gd"][i]),
+                        }
                         log.info("static yield (Eq. (18)) at t = %.6g, y = %.6g", te, P.quad.y[i])
                         emit(te, y, yp)
                         out.t, out.y, out.yp = te, y, yp

@@ -189,3 +189,30 @@ def test_frame_at_a_stress_jump_carries_the_state_after_it():
     assert ru.column("gamma_dot")[k] == pytest.approx(gd, rel=1e-9)
     # homogeneous gap, L = 1: V = 2γ̇L
     np.testing.assert_allclose(rg.column("wall_velocity") / 2.0, ru.column("gamma_dot"), rtol=1e-5)
+
+
+def test_wall_ramp_from_rest_at_a_tight_velocity_tolerance():
+    """A rate ramp from rest with atol·V_ref = 3e-12 on v: IDA's first predictor lacks v̇ (its
+    initial condition leaves the algebraic rates at 0) and the first step's error test failed down to
+    h_min (black-box QA); the stepper retries with consistent algebraic rates."""
+    from tegap import uniform
+
+    raw = {
+        "name": "ramp",
+        "material": {
+            "K": 1.0,
+            "eta": 0.05,
+            "corotational": True,
+            "relaxation": {"law": "hybrid", "lambda1": 10.0, "T0": 0.05},
+            "meso": {"r_m": 1.0, "D": 1.0},
+        },
+        "gap": {"L": 2.0, "elements": 10},
+        "drive": {"control": "rate", "protocol": [{"ramp_to": 3.0, "until": 1.3}]},
+        "initial": {"T_m": 0.3},
+        "time": {"t_end": 2.0, "rtol": 1e-6, "atol": 1e-12},
+        "output": {"times": {"every": 0.5}, "plots": False},
+    }
+    rg, ru = Recorder(), Recorder()
+    gap.solve(case_from_dict({**raw, "solver": "gap"}), rg)
+    uniform.solve(case_from_dict({**raw, "solver": "uniform"}), ru)
+    np.testing.assert_allclose(rg.column("wall_stress"), ru.column("sigma"), rtol=2e-5, atol=1e-9)

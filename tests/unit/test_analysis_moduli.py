@@ -51,3 +51,16 @@ def test_moduli_degenerate():
         moduli(t, np.zeros(100), np.sin(t), 1.0)
     with pytest.raises(AnalysisError):
         moduli(t, np.full(100, np.nan), np.sin(t), 1.0)
+
+
+def test_a_record_shorter_than_the_periods_asked_says_so():
+    """G′, G″ of γ = γ₀ sin ωt, σ = G′γ + (G″/ω)γ̇ over 1.5 periods when 4 are asked: the result
+    says how many periods it used and warns (QA: 2.4 of 4 periods gave G′ −3.7 % silently)."""
+    omega = 2.0
+    for periods_recorded, warned in ((1.5, True), (5.0, False)):
+        t = np.linspace(0.0, periods_recorded * 2 * np.pi / omega, 601)
+        g = 0.01 * np.sin(omega * t)
+        s = 2.4 * g + 1.7 / omega * np.gradient(g, t, edge_order=2)
+        out = moduli(t, g, s, omega, periods=4.0)
+        assert ("warning" in out) is warned
+        assert out["periods_used"] == pytest.approx(min(periods_recorded, 4.0))

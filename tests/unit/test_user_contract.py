@@ -205,3 +205,12 @@ def test_p1_without_diffusion_keeps_theta_nonnegative(tmp_path):
     assert abs(final.energy["residual"]) < 1e-5
     gd = rec.frames[-1].cell_data["gamma_dot"]
     assert gd.max() > 10 * np.median(np.abs(gd))  # it did band
+
+
+def test_set_below_sweep_takes_the_rest_as_one_key_path():
+    from tegap.config.load import apply_override
+
+    raw = copy.deepcopy(BASE)
+    apply_override(raw, "sweep.drive.value", [1, 2])
+    assert raw["sweep"] == {"drive.value": [1, 2]}
+    assert case_from_dict(raw).sweep.params == (("drive.value", (1, 2)),)

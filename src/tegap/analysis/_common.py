@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import logging
 import math
 from typing import Any
 
 import numpy as np
 
 from tegap.results import Frame
+
+log = logging.getLogger(__name__)
 
 
 class AnalysisError(ValueError):
@@ -105,6 +108,19 @@ def last_periods(t: np.ndarray, omega: float, periods: float) -> np.ndarray:
     if t_end - float(t[0]) < 0.5 * 2.0 * math.pi / omega:
         raise AnalysisError("record shorter than half a period")
     return t > t_end - span * (1.0 - 1e-9)
+
+
+def periods_note(t: np.ndarray, omega: float, periods: float) -> dict[str, Any]:
+    """{"periods_used", and "warning" when the record is shorter than the `periods` asked}: the window
+    of `last_periods` then holds the whole record, start-up transient included."""
+    t = np.asarray(t, dtype=float)
+    covered = (float(t[-1]) - float(t[0])) * omega / (2.0 * math.pi)
+    used = min(covered, periods)
+    if covered >= periods * (1.0 - 1e-9):
+        return {"periods_used": periods}
+    msg = f"the record covers {covered:.3g} periods, fewer than the {periods:g} asked (start-up included)"
+    log.warning("%s", msg)
+    return {"periods_used": used, "warning": msg}
 
 
 def clean(obj: Any) -> Any:

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from tegap.analysis._common import AnalysisError, clean, harmonic, last_periods
+from tegap.analysis._common import AnalysisError, clean, harmonic, last_periods, periods_note
 
 
 def _finite(*arrays: np.ndarray) -> None:
@@ -45,7 +45,7 @@ def moduli(
     sel = last_periods(t, omega, periods)
     g_hat = complex(harmonic(t[sel], strain[sel], omega, drift=True))
     s_hat = complex(harmonic(t[sel], stress[sel], omega))
-    return _from_amplitudes(g_hat, s_hat)
+    return {**_from_amplitudes(g_hat, s_hat), **periods_note(t, omega, periods)}
 
 
 def moduli_from_rate(
@@ -60,4 +60,4 @@ def moduli_from_rate(
     sel = last_periods(t, omega, periods)
     r_hat = complex(harmonic(t[sel], rate[sel], omega))
     s_hat = complex(harmonic(t[sel], stress[sel], omega))
-    return _from_amplitudes(r_hat / (-1j * omega), s_hat)
+    return {**_from_amplitudes(r_hat / (-1j * omega), s_hat), **periods_note(t, omega, periods)}

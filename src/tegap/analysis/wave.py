@@ -15,6 +15,7 @@ from tegap.analysis._common import (
     harmonic,
     last_periods,
     linear_fit,
+    periods_note,
     positive_for_log,
 )
 from tegap.results import Frame
@@ -89,5 +90,6 @@ def wave(
             "direction": 1 if k > 0 else -1,
             "window": [lo, hi],
             "amplitude_source": src,
+            **periods_note([fr.t for fr in frames], omega, periods),
         }
     )

@@ -360,6 +360,7 @@ def check_case(case: s.Case) -> None:
             path="output.times.log.from",
             value=case.output.times.log.from_,
             has_value=True,
+            allowed=f"< time.t_end = {case.time.t_end:g}",
         )
     if case.solver == "uniform" and not is_uniform(case):
         raise CaseError(

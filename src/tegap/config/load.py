@@ -282,8 +282,12 @@ def parse_override(text: str) -> tuple[str, Any]:
 
 
 def apply_override(raw: dict, key: str, value: Any) -> None:
-    """Set raw[key.path] = value, creating mappings on the way; a non-mapping on the way is an error."""
+    """Set raw[key.path] = value, creating mappings on the way; a non-mapping on the way is an error.
+    Below `sweep` the rest of the path is one key (a sweep's keys are key paths themselves):
+    `sweep.drive.value=[1, 2]` sets raw["sweep"]["drive.value"]."""
     parts = key.split(".")
+    if parts[0] == "sweep" and len(parts) > 2 and parts[1] != "zip":
+        parts = ["sweep", ".".join(parts[1:])]
     node = raw
     for i, part in enumerate(parts[:-1]):
         nxt = node.get(part)

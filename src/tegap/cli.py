@@ -112,6 +112,14 @@ def _cmd_check(args: argparse.Namespace) -> int:
     if case.drive.control == "rate":
         what = "wall velocity V" if case.gap is not None else "shear rate γ̇ (V = 2γ̇L in a gap)"
         sys.stdout.write(f"# drive.value is the {what}\n")
+    from tegap.config.load import read_yaml
+
+    given = read_yaml(args.case).get("time")
+    if case.drive.oscillation is not None and not (isinstance(given, dict) and "t_end" in given):
+        sys.stdout.write(
+            "# time.t_end above is drive.oscillation.periods·2π/ω of this ω; as a case file it stays "
+            "fixed when ω is changed or swept (drop it to keep it derived)\n"
+        )
     return 0
 
 

@@ -52,7 +52,7 @@ class Relaxation:
     lambda_: float | None = field_(None, gt=0, doc="prefactor λ_n (power law; YAML key 'lambda')")
     lambda1: float | None = field_(None, gt=0, doc="prefactor λ₁ (hybrid, herschel_bulkley)")
     T0: float | None = field_(None, gt=0, doc="crossover meso-temperature T₀ (hybrid, HB)")
-    theta_reg: float = field_(1e-24, ge=0, doc="θ regularisation for singular derivatives")
+    theta_reg: float = field_(1e-16, ge=0, doc="θ regularisation for singular derivatives")
 
 
 @dataclass(frozen=True)

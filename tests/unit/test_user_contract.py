@@ -214,3 +214,36 @@ def test_set_below_sweep_takes_the_rest_as_one_key_path():
     apply_override(raw, "sweep.drive.value", [1, 2])
     assert raw["sweep"] == {"drive.value": [1, 2]}
     assert case_from_dict(raw).sweep.params == (("drive.value", (1, 2)),)
+
+
+def test_every_profile_field_is_point_and_cell_data(tmp_path):
+    """INTERFACE.md: point/cell data v, gamma_dot, eps_e, eps_d, T_m, theta, sigma, sigma_e, rho2,
+    dissipation. The cell value of a P1 nodal field is its element mean (v linear: the nodes' mean)."""
+    import meshio
+
+    raw = copy.deepcopy(LINEAR)
+    raw["solver"] = "gap"
+    raw["initial"] = {"T_m": 0.5}
+    run_case(case_from_dict(raw), tmp_path / "o", quiet=True)
+    mesh = meshio.read(tmp_path / "o" / "profiles_0002.vtu")
+    names = [
+        "v",
+        "gamma_dot",
+        "eps_e",
+        "eps_d",
+        "T_m",
+        "theta",
+        "sigma",
+        "sigma_e",
+        "rho2",
+        "dissipation",
+    ]
+    for name in names:
+        assert name in mesh.point_data, name
+        assert name in mesh.cell_data, name
+    v = np.asarray(mesh.point_data["v"])
+    order = np.argsort(mesh.points[:, 0])
+    vn = v[order]
+    np.testing.assert_allclose(
+        np.ravel(mesh.cell_data["v"][0]), 0.5 * (vn[1:] + vn[:-1]), rtol=1e-12
+    )

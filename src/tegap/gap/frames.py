@@ -2,7 +2,8 @@
 
 Point data on the vertices for every VTU_FIELDS name: v and θ are nodal; the DG fields and the
 pointwise derived ones (γ̇, ε, ε_d, σ = σ^e + ηγ̇, σ^e, ρ₂, dissipation) are evaluated at the element
-end points and averaged over the (one or two) elements meeting at a vertex. Cell data: element means.
+end points and averaged over the (one or two) elements meeting at a vertex. Cell data: element means of
+every field (v, θ, T_m included). P2: only the vertices are written (the mid-element dofs are not).
 `dissipation` is the mechanical dissipation density 2ηγ̇² + (2/τ)(σ^eε + σ^e_11ε_d) (MODEL.md §2.7).
 band_width: total length of the elements whose mean |γ̇| ≥ threshold × max (half maximum by default).
 """
@@ -80,6 +81,11 @@ def make_frame(P: GapProblem, R: Residual, t: float, y: np.ndarray, yp: np.ndarr
     cell = {}
     for name in names:
         cell[name] = P.quad.per_element(quad[name]) / h
+    # the nodal fields' element means too, so every VTU_FIELDS name is point and cell data
+    cell["v"] = P.quad.per_element(P.quad.V @ y) / h
+    th_q = P.quad.T @ y
+    cell["theta"] = P.quad.per_element(th_q) / h
+    cell["T_m"] = P.quad.per_element(quad["T_m_q"]) / h
     nv = ne + 1
     count = np.zeros(nv)
     count[:-1] += 1

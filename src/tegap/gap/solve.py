@@ -21,6 +21,7 @@ from tegap.gap.problem import GapProblem, Sources, build_problem, layout_signatu
 from tegap.gap.residual import Residual
 from tegap.gap.stepper import Outcome, Stepper
 from tegap.results import Final, Observer, RunMeta
+from tegap.sundials_output import captured
 
 log = logging.getLogger(__name__)
 
@@ -86,7 +87,8 @@ def run_problem(
     if not legs:
         raise RunFailure("nothing to integrate after the restart time", t=t_start)
     with np.errstate(under="ignore"):
-        out = stepper.run(legs, y0, yp0, emit, first=restart is None, t_out=t_out)
+        with captured(log):
+            out = stepper.run(legs, y0, yp0, emit, first=restart is None, t_out=t_out)
         _, wall = R.evaluate(out.t, out.y, out.yp)
         energy = R.budget(out.y)
     V = float(out.y[P.layout.v_upper])

@@ -20,6 +20,7 @@ from tegap.errors import RunFailure
 from tegap.model import elasticity
 from tegap.model.material import MaterialModel
 from tegap.results import UNIFORM_COLUMNS, UNIFORM_EXTRA, Final, Frame, RunMeta
+from tegap.sundials_output import captured
 from tegap.uniform.integrate import Stats, integrate_leg
 from tegap.uniform.steady import initial_state
 from tegap.uniform.system import UniformSystem
@@ -153,15 +154,16 @@ def solve(case, observer) -> Final:
                 return  # the leg's end is the next leg's start: emitted there, after the jump
             emit(t, yk)
 
-        res = integrate_leg(
-            system,
-            y,
-            leg,
-            time=case.time,
-            stats=stats,
-            on_output=on_output,
-            event=event_fn,
-        )
+        with captured(log):
+            res = integrate_leg(
+                system,
+                y,
+                leg,
+                time=case.time,
+                stats=stats,
+                on_output=on_output,
+                event=event_fn,
+            )
         y, t_last = res.y_end, res.t_end
         if res.event is not None:
             s = system.decode(t_last, y)

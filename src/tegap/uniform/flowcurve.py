@@ -11,6 +11,7 @@ The steady method's energy check is the steady balance 2σγ̇ = D_el + D_m + D_
 
 from __future__ import annotations
 
+import logging
 import math
 import time as _time
 
@@ -20,9 +21,12 @@ from tegap.drive import DriveSignal
 from tegap.model import elasticity
 from tegap.model.material import MaterialModel
 from tegap.results import Final, Frame, RunMeta
+from tegap.sundials_output import captured
 from tegap.uniform.integrate import Stats, integrate_leg
 from tegap.uniform.steady import initial_state, steady_state
 from tegap.uniform.system import UniformSystem
+
+log = logging.getLogger(__name__)
 
 COLUMNS = ("t", "gamma_dot", "sigma", "eps_e", "eps_d", "T_m", "N1", "viscosity")
 
@@ -92,14 +96,15 @@ def flow_curve(case, observer) -> Final:
             if y is None:
                 y = initial_state(case, system)
             times = np.array([0.0, fc.dwell])
-            leg = integrate_leg(
-                system,
-                y,
-                times,
-                time=case.time,
-                stats=stats,
-                on_output=lambda t, yk: None,
-            )
+            with captured(log):
+                leg = integrate_leg(
+                    system,
+                    y,
+                    times,
+                    time=case.time,
+                    stats=stats,
+                    on_output=lambda t, yk: None,
+                )
             y = leg.y_end
             t0 += fc.dwell
             row = _row(system, t0, float(gd), y)

@@ -188,6 +188,8 @@ def _cmd_plot(args: argparse.Namespace) -> int:
         raise CaseError("not a run folder (no summary.json, history.csv or sweep.csv)", file=str(d))
     for f in files:
         print(f)
+    if not files:
+        print(f"tegap: {d}: nothing to plot (the run wrote no output frame)", file=sys.stderr)
     return 0
 
 

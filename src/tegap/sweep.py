@@ -93,9 +93,13 @@ def sweep_points(
         swept += list(case.sweep.params)
         zipped = zipped or case.sweep.zip
     try:
-        swept += [parse_param(p) for p in params]
+        given = [parse_param(p) for p in params]
     except CaseError as exc:
         raise exc.with_file(source or "<case>") from None
+    # a --param replaces the case's own sweep list of the same key (it used to multiply with it:
+    # --param drive.value=30,50,70,90 on shear-band-width.yaml ran 40 points, each value 10 times)
+    keys_given = {k for k, _ in given}
+    swept = [(k, v) for k, v in swept if k not in keys_given] + given
     if not swept:
         raise CaseError("nothing to sweep", file=source)
     keys = [k for k, _ in swept]

@@ -247,3 +247,14 @@ def test_every_profile_field_is_point_and_cell_data(tmp_path):
     np.testing.assert_allclose(
         np.ravel(mesh.cell_data["v"][0]), 0.5 * (vn[1:] + vn[:-1]), rtol=1e-12
     )
+
+
+def test_param_replaces_the_cases_own_sweep_of_that_key():
+    from tegap.sweep import sweep_points
+
+    raw = {**copy.deepcopy(BASE), "sweep": {"drive.value": [1, 2, 3], "material.K": [1.0, 2.0]}}
+    case = case_from_dict(raw)
+    points = sweep_points(case, raw, params=["drive.value=5,6"])
+    combos = sorted(tuple(sorted(p.values)) for p in points)
+    assert len(points) == 4  # 2 values of K × the 2 given values, not × the case's 3
+    assert {dict(c)["drive.value"] for c in combos} == {5, 6}

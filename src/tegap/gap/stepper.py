@@ -247,13 +247,21 @@ class Stepper:
         dt = 1e-6 * (t1 - t0)
         guess = y + dt * yp
         self._set_walls(t0 + dt, guess)
-        ahead = self.ida.init_step(t0 + dt, guess, yp)
+        try:
+            ahead = self.ida.init_step(t0 + dt, guess, yp)
+        except (RuntimeError, FloatingPointError) as exc:
+            raise self._fail(
+                f"no consistent state just after t = {t0:g} ({exc})", t0, y, yp
+            ) from exc
         if not ahead.success:
             raise self._fail(f"no consistent state just after t = {t0:g}", t0, y, yp)
         yp = yp.copy()
         yp[alg] = (ahead.y[alg] - y[alg]) / dt
         log.info("first step at t = %g retried with the algebraic unknowns' rates", t0)
-        res = self.ida.init_step(t0, y, yp)
+        try:
+            res = self.ida.init_step(t0, y, yp)
+        except (RuntimeError, FloatingPointError) as exc:
+            raise self._fail(f"no consistent initial state ({exc})", t0, y, yp) from exc
         if not res.success:
             raise self._fail(f"no consistent initial state: {res.message}", t0, y, yp)
         return res.y.copy(), res.yp.copy()

@@ -6,7 +6,7 @@ material:
   eta: 0.005            # small: the condition holds for eta -> 0
   rho: 0.0
   corotational: false
-  relaxation: {law: power, n: 1.0, lambda: 10.0, theta_reg: 1.0e-12}   # T_m = sqrt(theta + 1e-12) - 1e-6: keeps d(1/tau)/d theta finite at theta = 0
+  relaxation: {law: power, n: 1.0, lambda: 10.0, theta_reg: 1.0e-12}   # T_m = theta (theta + 1e-12)^(-1/2): keeps d(1/tau)/d theta finite at theta = 0
   meso: {r_m: 1.0, D: 1.0, f: 1.0}
   density:
     mode: frozen

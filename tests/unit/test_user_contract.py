@@ -197,11 +197,13 @@ def test_p1_without_diffusion_keeps_theta_nonnegative(tmp_path):
     h = np.full(100, 0.5)
     assert lumped_theta_p1(case, h)
     resolved = case_from_dict({**raw, "material": {**raw["material"], "meso": {"r_m": 1, "D": 1}}})
-    assert not lumped_theta_p1(resolved, h)  # ℓ = 1 > h/√6: consistent
+    assert not lumped_theta_p1(resolved, h)  # ℓ = 1 ≥ h: consistent
+    assert lumped_theta_p1(resolved, np.full(41, 100 / 41))  # h = 2.44ℓ: θ < 0 was measured there
     rec = Recorder()
     final = gap.solve(case, rec)
     assert final.final["t"] == 40.0
     assert min(float(np.min(f.point_data["theta"])) for f in rec.frames) >= -1e-8
+    assert final.extra["theta_min"]["value"] >= -1e-8  # at every step, not only at the outputs
     assert abs(final.energy["residual"]) < 1e-5
     gd = rec.frames[-1].cell_data["gamma_dot"]
     assert gd.max() > 10 * np.median(np.abs(gd))  # it did band

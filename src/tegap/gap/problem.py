@@ -143,19 +143,21 @@ def lumped_theta_p1(case, h: np.ndarray) -> bool:
     """Whether a P1 gap lumps the θ mass and reaction (`gap.theta_mass`; Gauss–Lobatto nodes, as P2).
 
     A consistent P1 mass is not positivity preserving: next to a jump of the source f²γ̇² (a band
-    edge) M⁻¹ spreads it with alternating signs, and only diffusion over a few elements damps that.
-    The θ matrix of an implicit step, M(1/Δt + r_m) + D·S, has off-diagonals h(1/Δt + r_m)/6 − D/h:
-    it is an M-matrix (θ ≥ 0 guaranteed) for long steps only if D ≥ r_m h²/6, i.e. the healing length
-    sqrt(D/r_m) ≥ h/√6, and for short steps not even then. `auto` lumps where that long-step condition
-    fails on the coarsest element (D = 0 included: θ is then local, and lumped it stays ≥ 0 — the
-    lumped matrix is an M-matrix at every Δt); a resolved healing length keeps the consistent mass
-    (more accurate there, and 4x fewer Jacobians on the S1 band), whose undershoots diffusion damps."""
+    edge, a seeded T_m) M⁻¹ spreads it with alternating signs, and only diffusion over a few elements
+    damps that. The θ matrix of an implicit step, M(1/Δt + r_m) + D·S, has off-diagonals
+    h(1/Δt + r_m)/6 − D/h: an M-matrix (θ ≥ 0 guaranteed) for long steps only if h ≤ √6·ℓ, with the
+    healing length ℓ = sqrt(D/r_m), and for short steps not even then. Measured with θ checked at
+    every step (shear-band-width.yaml, ℓ = 1): θ < 0 at h = 2.44, 2.0, 1.82ℓ (41, 50, 55 elements;
+    −1e-5 to −3e-5, at the seed edge or the band front), none at h = 1.67ℓ, 1.25ℓ, 1ℓ, 0.5ℓ. `auto`
+    lumps where h > ℓ on the coarsest element (D = 0 included: θ is then local, and lumped it stays
+    ≥ 0 — the lumped matrix is an M-matrix at every Δt); a resolved healing length keeps the
+    consistent mass (more accurate there, and 4x fewer Jacobians on the S1 band)."""
     choice = case.gap.theta_mass if case.gap is not None else "auto"
     if choice != "auto":
         return choice == "lumped"
     meso = case.material.meso
     healing_sq = meso.D / meso.r_m  # ℓ²
-    return bool(healing_sq < float(np.max(h)) ** 2 / 6.0)
+    return bool(healing_sq < float(np.max(h)) ** 2)
 
 
 def accumulator_names(material) -> tuple[str, ...]:

@@ -108,6 +108,7 @@ def run_problem(
     extra = {
         "events": out.events,
         "static_yield": out.static_yield,
+        "theta_min": stepper.theta_min_report(),
         "mesh": {
             "elements": P.mesh.n_elements,
             "order": P.order,

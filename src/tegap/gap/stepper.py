@@ -170,6 +170,7 @@ class Stepper:
             linear = self.newton.ida_options()
         self.quartic = P.model.quartic_K2 is not None
         self._t_seen = -np.inf
+        self.theta_min = {"value": np.inf, "t": None, "index": None}  # over the accepted steps
         self.steps = 0
         ev = self._events
         ev.terminal = [False, False, True]
@@ -196,10 +197,16 @@ class Stepper:
     def _make_events(self):
         P = self.P
 
+        theta_idx = P.layout.theta
+
         def events(t, y, yp, out):
             if t > self._t_seen:
                 self._t_seen = t
                 self.steps += 1
+                th = y[theta_idx]  # the lowest θ of every step (output times only decide failure)
+                i = int(np.argmin(th))
+                if th[i] < self.theta_min["value"]:
+                    self.theta_min = {"value": float(th[i]), "t": float(t), "index": i}
             gde = mean_element_rate(P, y)
             top = np.max(gde * gde)
             out[0] = gde[0] ** 2 - 0.25 * top
@@ -266,21 +273,33 @@ class Stepper:
             raise self._fail(f"no consistent initial state: {res.message}", t0, y, yp)
         return res.y.copy(), res.yp.copy()
 
+    def _theta_tol(self, th: np.ndarray) -> float:
+        """θ below −tol is beyond round-off and the error test (MODEL.md §2.4: reported, not clipped)."""
+        return 10.0 * (self.atol + self.rtol * float(np.max(np.abs(th))))
+
     def _check_theta(self, t, y):
         th = y[self.P.layout.theta]
-        tol = 10.0 * (self.atol + self.rtol * float(np.max(np.abs(th))))
         i = int(np.argmin(th))
-        if th[i] < -tol:
-            pos = float(self.P.layout.pos[self.P.layout.theta[i]])
+        if th[i] < -self._theta_tol(th):
             failure = RunFailure(
                 f"meso-temperature θ = T_m² < 0 ({th[i]:.3g})",
                 t=t,
-                y=pos,
+                y=float(self.P.layout.pos[self.P.layout.theta[i]]),
                 field="T_m",
                 kind="theta_negative",
             )
             failure.stats = self.stats_so_far()
             raise failure
+
+    def theta_min_report(self) -> dict:
+        """The lowest θ = T_m² of all steps, where and when, and whether it was below the tolerance
+        that fails a run at an output time (a transient undershoot between outputs does not fail it,
+        but is reported: `summary.json` `theta_min`)."""
+        tm = self.theta_min
+        if tm["index"] is None:
+            return {}
+        pos = float(self.P.layout.pos[self.P.layout.theta[tm["index"]]])
+        return {"value": tm["value"], "t": tm["t"], "y": pos}
 
     def _set_walls(self, t: float, y: np.ndarray) -> None:
         P = self.P

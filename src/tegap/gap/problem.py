@@ -157,7 +157,7 @@ def lumped_theta_p1(case, h: np.ndarray) -> bool:
         return choice == "lumped"
     meso = case.material.meso
     healing_sq = meso.D / meso.r_m  # ℓ²
-    return bool(healing_sq < float(np.max(h)) ** 2)
+    return bool(healing_sq < float(np.max(h)) ** 2 * (1.0 - 1e-9))  # h = ℓ exactly: consistent
 
 
 def accumulator_names(material) -> tuple[str, ...]:

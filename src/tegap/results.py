@@ -27,7 +27,7 @@ GAP_COLUMNS = (
     "band_width",
     "energy_residual",
 )
-# VTU field names (INTERFACE.md), point data on nodes, DG fields also as cell data.
+# VTU field names (INTERFACE.md): each is point data (vertices) and cell data (element means).
 VTU_FIELDS = (
     "v",
     "gamma_dot",

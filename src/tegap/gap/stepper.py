@@ -292,9 +292,8 @@ class Stepper:
             raise failure
 
     def theta_min_report(self) -> dict:
-        """The lowest θ = T_m² of all steps, where and when, and whether it was below the tolerance
-        that fails a run at an output time (a transient undershoot between outputs does not fail it,
-        but is reported: `summary.json` `theta_min`)."""
+        """The lowest θ = T_m² of all steps, when and where (`summary.json` `theta_min`): only output
+        times fail a run (`_check_theta`), so a transient undershoot between them shows here."""
         tm = self.theta_min
         if tm["index"] is None:
             return {}

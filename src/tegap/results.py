@@ -50,6 +50,9 @@ class Frame:
     Gap runs also carry `y_nodes` (mesh vertices, increasing), `point_data` (name → array on y_nodes,
     every VTU_FIELDS name) and `cell_data` (name → array per element: the DG fields gamma_dot, eps_e,
     eps_d, sigma, sigma_e, rho2, dissipation as element means).
+    P2 runs add `mid_nodes` (the element midpoints, increasing) and `mid_point_data` (the same names
+    there: v and θ are the mid-element dofs, the DG fields their value at the midpoint); analyses read
+    the vertices, the VTU files and the profile plots both (`profile`).
     """
 
     t: float
@@ -57,6 +60,33 @@ class Frame:
     y_nodes: np.ndarray | None = None
     point_data: dict[str, np.ndarray] = field(default_factory=dict)
     cell_data: dict[str, np.ndarray] = field(default_factory=dict)
+    mid_nodes: np.ndarray | None = None
+    mid_point_data: dict[str, np.ndarray] = field(default_factory=dict)
+
+    def profile(self, name: str) -> tuple[np.ndarray, np.ndarray] | None:
+        """(y, values) of a point field on every node written, vertices and midpoints interleaved in
+        y order; None if the frame has no such field."""
+        a = self.point_data.get(name)
+        if a is None or self.y_nodes is None:
+            return None
+        y = np.asarray(self.y_nodes, dtype=float)
+        a = np.asarray(a, dtype=float)
+        m = self.mid_point_data.get(name)
+        if self.mid_nodes is None or m is None:
+            return y, a
+        return interleave(y, np.asarray(self.mid_nodes, float)), interleave(a, np.asarray(m, float))
+
+
+def interleave(vertex: np.ndarray, mid: np.ndarray) -> np.ndarray:
+    """[x₀, m₀, x₁, m₁, …, x_n]: vertex values (n + 1) with the n mid-element values between them."""
+    if vertex.size != mid.size + 1:
+        raise ValueError(
+            f"{vertex.size} vertex values need {vertex.size - 1} midpoints, got {mid.size}"
+        )
+    out = np.empty(vertex.size + mid.size)
+    out[0::2] = vertex
+    out[1::2] = mid
+    return out
 
 
 @dataclass(frozen=True)

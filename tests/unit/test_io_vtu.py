@@ -100,3 +100,48 @@ def test_series_resume(tmp_path, rng):
     assert len({f for _, f in entries}) == 3
     for _, f in entries:
         assert (tmp_path / f).exists()
+
+
+def test_p2_frame_round_trip(tmp_path, rng):
+    """A frame with midpoints is written as line3 cells on interleaved points and read back apart."""
+    f = gap_frame(1.0, rng, n=6)
+    mid = 0.5 * (f.y_nodes[:-1] + f.y_nodes[1:])
+    f = Frame(
+        t=f.t,
+        scalars=f.scalars,
+        y_nodes=f.y_nodes,
+        point_data=f.point_data,
+        cell_data=f.cell_data,
+        mid_nodes=mid,
+        mid_point_data={k: rng.standard_normal(5) for k in VTU_FIELDS},
+    )
+    p = tmp_path / "p2.vtu"
+    write_vtu(p, f)
+    m = meshio.read(p)
+    assert m.cells[0].type == "line3" and len(m.points) == 11
+    np.testing.assert_array_equal(m.points[0::2, 0], f.y_nodes)
+    np.testing.assert_array_equal(m.points[1::2, 0], mid)
+    np.testing.assert_array_equal(m.point_data["sigma"][1::2], f.mid_point_data["sigma"])
+    back = read_vtu_frame(p, 1.0)
+    np.testing.assert_array_equal(back.y_nodes, f.y_nodes)
+    np.testing.assert_array_equal(back.mid_nodes, mid)
+    for k in VTU_FIELDS:
+        np.testing.assert_array_equal(back.point_data[k], f.point_data[k])
+        np.testing.assert_array_equal(back.mid_point_data[k], f.mid_point_data[k])
+    y, a = back.profile("v")
+    assert np.all(np.diff(y) > 0) and a.size == 11
+
+
+def test_p2_frame_without_midpoint_values_is_rejected(tmp_path, rng):
+    f = gap_frame(1.0, rng, n=4)
+    f = Frame(
+        t=f.t,
+        scalars={},
+        y_nodes=f.y_nodes,
+        point_data=f.point_data,
+        mid_nodes=0.5 * (f.y_nodes[:-1] + f.y_nodes[1:]),
+        mid_point_data={"v": np.zeros(3)},
+    )
+    with pytest.raises(ValueError, match="no midpoint values"):
+        write_vtu(tmp_path / "bad.vtu", f)
+    assert not list(tmp_path.iterdir())

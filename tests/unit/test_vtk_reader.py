@@ -58,3 +58,38 @@ def test_vtu_series_reads_with_vtk_and_meshio(tmp_path):
     # the wall velocity of the last file is the drive
     last = meshio.read(tmp_path / sets[-1].get("file"))
     assert last.point_data["v"][np.argmax(last.points[:, 0])] == pytest.approx(4.0)
+
+
+def test_p2_series_writes_quadratic_edges_with_the_midpoints(tmp_path):
+    """P2: VTK_QUADRATIC_EDGE cells (end, end, mid) on points in y order; the midpoint values are the
+    P2 solution's: ½v′ of the element's quadratic v at its midpoint is (v_R − v_L)/(2h), Simpson's rule
+    on the nodal θ is the element mean θ (3-point Gauss, exact for a quadratic), σ = σ_e + ηγ̇."""
+    case = {**CASE, "name": "vtk-p2", "gap": {"L": 10.0, "elements": 12, "order": 2}}
+    run_case(case_from_dict(case), tmp_path, quiet=True)
+    sets = list(ET.parse(tmp_path / "profiles.pvd").getroot().iter("DataSet"))
+    path = tmp_path / sets[-1].get("file")
+    reader = vtkXMLUnstructuredGridReader()
+    reader.SetFileName(str(path))
+    reader.Update()
+    grid = reader.GetOutput()
+    assert grid.GetNumberOfPoints() == 25 and grid.GetNumberOfCells() == 12
+    assert {grid.GetCellType(i) for i in range(12)} == {21}  # VTK_QUADRATIC_EDGE
+    m = meshio.read(path)
+    y = m.points[:, 0]
+    assert np.all(np.diff(y) > 0)
+    conn = m.cells[0].data
+    np.testing.assert_array_equal(conn[:, 2], 2 * np.arange(12) + 1)
+    yl, yr, ym = (y[conn[:, k]] for k in range(3))
+    np.testing.assert_allclose(ym, 0.5 * (yl + yr), rtol=0, atol=1e-12)
+    h = yr - yl
+    pd = m.point_data
+    v, th = pd["v"], pd["theta"]
+    gd = pd["gamma_dot"][conn[:, 2]]
+    np.testing.assert_allclose(gd, (v[conn[:, 1]] - v[conn[:, 0]]) / (2 * h), rtol=1e-9, atol=1e-12)
+    simpson = (th[conn[:, 0]] + 4 * th[conn[:, 2]] + th[conn[:, 1]]) / 6
+    np.testing.assert_allclose(simpson, m.cell_data["theta"][0], rtol=1e-9, atol=1e-14)
+    eta = CASE["material"]["eta"]
+    np.testing.assert_allclose(pd["sigma"], pd["sigma_e"] + eta * pd["gamma_dot"], rtol=1e-12)
+    np.testing.assert_allclose(pd["T_m"], np.sqrt(np.maximum(th, 0)), rtol=1e-12)
+    # the P2 profile is not the P1 one: the midpoints carry information the vertices do not
+    assert np.max(np.abs(th[conn[:, 2]] - 0.5 * (th[conn[:, 0]] + th[conn[:, 1]]))) > 1e-6

@@ -3,7 +3,8 @@
 Point data on the vertices for every VTU_FIELDS name: v and θ are nodal; the DG fields and the
 pointwise derived ones (γ̇, ε, ε_d, σ = σ^e + ηγ̇, σ^e, ρ₂, dissipation) are evaluated at the element
 end points and averaged over the (one or two) elements meeting at a vertex. Cell data: element means of
-every field (v, θ, T_m included). P2: only the vertices are written (the mid-element dofs are not).
+every field (v, θ, T_m included). P2 adds the same point fields at the element midpoints (the
+mid-element dofs of v and θ, the DG fields there: continuous inside an element, no averaging).
 `dissipation` is the mechanical dissipation density 2ηγ̇² + (2/τ)(σ^eε + σ^e_11ε_d) (MODEL.md §2.7).
 band_width: total length of the elements whose mean |γ̇| ≥ threshold × max (half maximum by default).
 """
@@ -101,6 +102,10 @@ def make_frame(P: GapProblem, R: Residual, t: float, y: np.ndarray, yp: np.ndarr
     point["theta"] = y[lay.theta_nodes].copy()
     point["T_m"] = np.sqrt(np.maximum(point["theta"], 0.0))
 
+    mid_nodes, mid = None, {}
+    if P.mids is not None:
+        mid_nodes, mid = _midpoints(P, y, names)
+
     bud = R.budget(y)
     V = float(y[lay.v_upper])
     threshold = 0.5
@@ -132,4 +137,21 @@ def make_frame(P: GapProblem, R: Residual, t: float, y: np.ndarray, yp: np.ndarr
         y_nodes=P.mesh.nodes.copy(),
         point_data=point,
         cell_data=cell,
+        mid_nodes=mid_nodes,
+        mid_point_data=mid,
     )
+
+
+def _midpoints(P: GapProblem, y: np.ndarray, names: tuple[str, ...]) -> tuple[np.ndarray, dict]:
+    """(midpoint coordinates, point fields there) of a P2 problem."""
+    ps = P.mids
+    vals = _pointwise(P, ps, P.scales(ps, y), y)
+    if P.mobile:
+        fq = point_fields(P, P.quad, P.scales(P.quad, y), y)
+        ends_mu = density.mu_at_ends(P, y, fq).reshape(ps.ne, 2)
+        vals["mu2"] = ends_mu.mean(axis=1)  # μ₂ ∈ DG P1 at P2: linear in the element
+    out = {name: np.asarray(vals[name], dtype=float).copy() for name in names}
+    out["v"] = ps.V @ y
+    out["theta"] = ps.T @ y
+    out["T_m"] = np.sqrt(np.maximum(out["theta"], 0.0))
+    return ps.y.copy(), out

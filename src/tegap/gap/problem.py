@@ -73,6 +73,8 @@ class GapProblem:
     cbasis: skfem.CellBasis
     dbasis: skfem.CellBasis
     dens: density.DensityData | None = None  # mobile ρ₂ (tegap.gap.density); None: frozen or absent
+    mids: PointSet | None = None  # P2: the element midpoints (the mid-element dofs; frames, VTU)
+    sm: Scales | None = None  # scales at the midpoints
 
     @property
     def mobile(self) -> bool:
@@ -82,6 +84,8 @@ class GapProblem:
         """The material scales at `ps` (the quadrature or the end points): frozen ones, or evaluated
         from the current ρ₂ = ∂_yQ of a mobile density."""
         if self.dens is None:
+            if ps is self.mids:
+                return self.sm
             return self.sq if ps is self.quad else self.se
         return Scales(*density.point_scales(self, ps, y))
 
@@ -209,6 +213,7 @@ def build_problem(
         cbn = skfem.CellBasis(gmesh.mesh, ec, quadrature=lobatto(k))
         dbn = skfem.CellBasis(gmesh.mesh, ed, quadrature=lobatto(k))
     dbe = skfem.CellBasis(gmesh.mesh, ed, quadrature=endq)
+    midq = (np.array([[0.5]]), np.array([1.0]))
     acc = accumulator_names(m)
     if accumulators_last is None:
         accumulators_last = not mobile
@@ -220,6 +225,11 @@ def build_problem(
     )
     quad = point_set(cb, db, lay)
     ends = point_set(cbe, dbe, lay, weighted=False)
+    mids = None
+    if k == 2:  # the mid-element dofs, written to the VTU frames beside the vertices
+        cbm = skfem.CellBasis(gmesh.mesh, ec, quadrature=midq)
+        dbm = skfem.CellBasis(gmesh.mesh, ed, quadrature=midq)
+        mids = point_set(cbm, dbm, lay, weighted=False)
     dens = None
     if mobile:  # consistent P_k mass on the Q rows: ∫∂_tQ φ (tegap.gap.density)
         from tegap.gap.assemble import embed, mass
@@ -248,6 +258,8 @@ def build_problem(
         cbasis=cb,
         dbasis=db,
         dens=dens,
+        mids=mids,
+        sm=_scales(m, mids.y) if mids is not None else None,
     )
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import os
 from dataclasses import dataclass, field
@@ -89,13 +90,5 @@ def load_run(run_dir: str | os.PathLike[str], *, frames: bool = True) -> RunData
                 log.warning("%s lists %s, which is missing", pvd, name)
                 continue
             f = read_vtu_frame(path, t)
-            data.frames.append(
-                Frame(
-                    t=f.t,
-                    scalars=_scalars_at(data.history, t),
-                    y_nodes=f.y_nodes,
-                    point_data=f.point_data,
-                    cell_data=f.cell_data,
-                )
-            )
+            data.frames.append(dataclasses.replace(f, scalars=_scalars_at(data.history, t)))
     return data

@@ -1,7 +1,7 @@
 """Gap profiles as a ParaView time series: `profiles_NNNN.vtu` (meshio) + `profiles.pvd`.
 
-Each gap `Frame` becomes a 1D line mesh: points (y, 0, 0), cells "line" between consecutive nodes,
-point data on the nodes and cell data per element with the INTERFACE.md names (`VTU_FIELDS`, then any
+Each gap `Frame` becomes a 1D line mesh: points (y, 0, 0), cells "line" between consecutive nodes
+(P2: "line3", with the midpoints), point data on the nodes and cell data per element with the INTERFACE.md names (`VTU_FIELDS`, then any
 extra fields of the frame). Both files are written atomically; the .pvd collection is rewritten after
 every frame so it always lists exactly the .vtu files that are complete on disk.
 """
@@ -17,7 +17,7 @@ import meshio
 import numpy as np
 
 from tegap.io.atomic import atomic_write_text, commit, discard, temp_path
-from tegap.results import VTU_FIELDS, Frame
+from tegap.results import VTU_FIELDS, Frame, interleave
 
 log = logging.getLogger(__name__)
 
@@ -28,21 +28,37 @@ def _ordered(names: list[str]) -> list[str]:
 
 
 def frame_mesh(frame: Frame) -> meshio.Mesh:
-    """The meshio line mesh of a gap frame (raises ValueError on missing nodes or wrong lengths)."""
+    """The meshio line mesh of a gap frame (raises ValueError on missing nodes or wrong lengths).
+
+    P1 frames: cells "line" (VTK_LINE) between consecutive vertices. P2 frames (with `mid_nodes`):
+    cells "line3" (VTK_QUADRATIC_EDGE: end, end, mid), points in y order — vertices and midpoints
+    interleaved — so ParaView draws the quadratic fields and a spreadsheet or pandas reads a sorted
+    profile. Cell data: one value per element either way."""
     if frame.y_nodes is None:
         raise ValueError(f"frame at t = {frame.t:g} has no y_nodes (not a gap frame)")
     y = np.asarray(frame.y_nodes, dtype=float).ravel()
     n = y.size
     if n < 2:
         raise ValueError(f"frame at t = {frame.t:g}: need at least 2 nodes, got {n}")
-    points = np.zeros((n, 3))
+    quadratic = frame.mid_nodes is not None
+    if quadratic:
+        mid = np.asarray(frame.mid_nodes, dtype=float).ravel()
+        y = interleave(y, mid)
+        e = 2 * np.arange(n - 1)
+        cells = np.column_stack([e, e + 2, e + 1]).astype(np.int64)
+    else:
+        cells = np.column_stack([np.arange(n - 1), np.arange(1, n)]).astype(np.int64)
+    points = np.zeros((y.size, 3))
     points[:, 0] = y
-    cells = np.column_stack([np.arange(n - 1), np.arange(1, n)]).astype(np.int64)
     point_data = {}
     for name in _ordered(list(frame.point_data)):
         a = np.asarray(frame.point_data[name], dtype=float).ravel()
         if a.size != n:
             raise ValueError(f"point field {name!r}: {a.size} values for {n} nodes")
+        if quadratic:
+            if name not in frame.mid_point_data:
+                raise ValueError(f"point field {name!r} has no midpoint values")
+            a = interleave(a, np.asarray(frame.mid_point_data[name], dtype=float).ravel())
         point_data[name] = a
     cell_data = {}
     for name in _ordered(list(frame.cell_data)):
@@ -50,7 +66,8 @@ def frame_mesh(frame: Frame) -> meshio.Mesh:
         if a.size != n - 1:
             raise ValueError(f"cell field {name!r}: {a.size} values for {n - 1} elements")
         cell_data[name] = [a]
-    return meshio.Mesh(points, [("line", cells)], point_data=point_data, cell_data=cell_data)
+    kind = "line3" if quadratic else "line"
+    return meshio.Mesh(points, [(kind, cells)], point_data=point_data, cell_data=cell_data)
 
 
 def write_vtu(path: str | os.PathLike[str], frame: Frame) -> None:
@@ -132,14 +149,24 @@ class VtuSeriesWriter:
 
 
 def read_vtu_frame(path: str | os.PathLike[str], t: float) -> Frame:
-    """Read a .vtu written by `write_vtu` back into a Frame (scalars empty)."""
+    """Read a .vtu written by `write_vtu` back into a Frame (scalars empty; P2: vertices and
+    midpoints apart again)."""
     mesh = meshio.read(path, file_format="vtu")
     point_data = {k: np.asarray(v, dtype=float) for k, v in mesh.point_data.items()}
     cell_data = {k: np.asarray(v[0], dtype=float) for k, v in mesh.cell_data.items()}
+    y = np.asarray(mesh.points[:, 0], dtype=float)
+    block = mesh.cells[0] if mesh.cells else None
+    if block is None or block.type != "line3":
+        return Frame(t=float(t), scalars={}, y_nodes=y, point_data=point_data, cell_data=cell_data)
+    conn = np.asarray(block.data)
+    vert = np.append(conn[:, 0], conn[-1, 1])
+    mids = conn[:, 2]
     return Frame(
         t=float(t),
         scalars={},
-        y_nodes=np.asarray(mesh.points[:, 0], dtype=float),
-        point_data=point_data,
+        y_nodes=y[vert],
+        point_data={k: a[vert] for k, a in point_data.items()},
         cell_data=cell_data,
+        mid_nodes=y[mids],
+        mid_point_data={k: a[mids] for k, a in point_data.items()},
     )

@@ -37,9 +37,9 @@ def pick_frames(frames: Sequence[Frame], n: int = MAX_PROFILES) -> list[Frame]:
     return [frames[i] for i in sorted(idx)]
 
 
-def _field(f: Frame, name: str) -> np.ndarray | None:
-    a = f.point_data.get(name)
-    return None if a is None else np.asarray(a, dtype=float)
+def _field(f: Frame, name: str) -> tuple[np.ndarray, np.ndarray] | None:
+    """(y, values) on every node of the frame (P2: vertices and midpoints)."""
+    return f.profile(name)
 
 
 def plot_profiles(
@@ -56,10 +56,10 @@ def plot_profiles(
     for ax, fld in zip(axes.ravel(), PROFILE_FIELDS):
         drawn = False
         for f in chosen:
-            a = _field(f, fld)
-            if a is None or f.y_nodes is None:
+            prof = _field(f, fld)
+            if prof is None:
                 continue
-            ax.plot(f.y_nodes, a, lw=1.3, color=cmap(norm(f.t)), label=f"t = {f.t:.4g}")
+            ax.plot(*prof, lw=1.3, color=cmap(norm(f.t)), label=f"t = {f.t:.4g}")
             drawn = True
         if not drawn:
             ax.text(0.5, 0.5, f"no {fld} in the frames", ha="center", transform=ax.transAxes)
@@ -83,10 +83,10 @@ def _space_time(
     rows, times = [], []
     y0 = None
     for f in frames:
-        a = _field(f, fld)
-        if a is None or f.y_nodes is None:
+        prof = _field(f, fld)
+        if prof is None:
             continue
-        y = np.asarray(f.y_nodes, dtype=float)
+        y, a = prof
         if y0 is None:
             y0 = y
         rows.append(a if y.shape == y0.shape and np.array_equal(y, y0) else np.interp(y0, y, a))

@@ -82,6 +82,17 @@ CASES = {
         },
         "drive": {"control": "stress", "value": 0.3},
     },
+    "tanh-frozen-density-weighted-strain-rows": {  # K varies inside elements: k-weighted ε rows
+        "material": {
+            "strain_diffusion": 0.1,
+            "density": {
+                "mode": "frozen",
+                "profile": {"type": "tanh", "y0": 1.1, "left": 1.4, "right": 0.6, "width": 0.5},
+                "K": {"law": "exponential", "slope": 0.8},
+            },
+        },
+        "order": 2,
+    },
     "herschel-bulkley-small-strain": {
         "material": {
             "corotational": False,

@@ -80,3 +80,48 @@ def test_energy_budget_wall_heat_and_noncompliant_terms():
     assert e["aging_source"] != 0.0 and e["heating_lost"] > 0.0 and e["wall_heat_in"] != 0.0
     assert abs(e["work_in"]) > 0
     assert np.isfinite(list(e.values())).all()
+
+
+def _graded_modulus_case(rtol: float, elements: int, order: int = 1):
+    """A frozen tanh ρ₂ with K(ρ₂) exponential: the modulus varies inside every element near y0."""
+    return case_from_dict(
+        {
+            "name": "energy-graded-K",
+            "material": {
+                "K": 1.0,
+                "eta": 0.03,
+                "relaxation": {"law": "hybrid", "lambda1": 10.0, "T0": 0.05},
+                "meso": {"r_m": 1.5, "D": 0.6},
+                "strain_diffusion": 0.05,
+                "density": {
+                    "mode": "frozen",
+                    "profile": {"type": "tanh", "y0": 4.0, "left": 1.4, "right": 0.6, "width": 0.7},
+                    "K": {"law": "exponential", "slope": 0.8},
+                    "lambda1": {"law": "table", "values": {0.5: 14.0, 1.5: 6.0}},
+                },
+            },
+            "gap": {"L": 10.0, "elements": elements, "order": order},
+            "drive": {"control": "rate", "value": 4.0},
+            "initial": {
+                "T_m": {"type": "tanh", "y0": 8.5, "left": 0.0, "right": 1.0, "width": 0.5}
+            },
+            "time": {"t_end": 20.0, "rtol": rtol, "atol": rtol * 1e-4},
+            "output": {"times": {"list": [0.0, 20.0]}},
+        }
+    )
+
+
+def test_energy_budget_closes_with_a_modulus_graded_inside_elements():
+    """K(ρ₂(y)) varying inside an element: the strain rows are tested with K (module
+    `tegap.gap.assemble.modulus_weighted_strain_rows`), so the budget follows rtol, not the mesh.
+    Measured (t_end 60, no D_e) with the plain rows: −8.1e-5 at 50 elements for rtol 1e-6 and 1e-9
+    alike, falling as h²; with the weighted rows −3.0e-8 and −1.7e-10. This case, 20 elements: −2.9e-6
+    (rtol 1e-4), −3.1e-9 (1e-8; 40 elements −3.2e-9, P2 at 10: −3.4e-9); the plain rows gave −4.7e-4."""
+    res = {}
+    for rtol, n in ((1e-4, 20), (1e-8, 20), (1e-8, 40)):
+        res[rtol, n] = abs(gap.solve(_graded_modulus_case(rtol, n), Recorder()).energy["residual"])
+    assert res[1e-8, 20] < 1e-8
+    assert res[1e-8, 20] < 0.01 * res[1e-4, 20]  # the tolerance sets it …
+    assert res[1e-8, 40] < 1e-8  # … not the mesh
+    p2 = abs(gap.solve(_graded_modulus_case(1e-8, 10, order=2), Recorder()).energy["residual"])
+    assert p2 < 1e-8

@@ -11,7 +11,7 @@ for P0), zero flux at the walls.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import scipy.sparse as sp
@@ -133,3 +133,38 @@ def assemble(
     Cg = sp.coo_matrix(C_loc)
     C = sp.csr_matrix((Cg.data, (v[Cg.row], e[Cg.col])), shape=(n, n))
     return Operators(M=M.tocsr(), K=K.tocsr(), Mv=Mv, Adg=Adg.tocsr(), C=C)
+
+
+def modulus_weighted_strain_rows(
+    ops: Operators, quad, k_scale: np.ndarray, layout: Layout, owner_mean: np.ndarray, D_e: float
+) -> tuple[Operators, object]:
+    """The ε, ε_d rows tested with the frozen modulus scale k(y) = K(ρ₂(y))/K (dimensionless):
+
+        ∫ k ∂_t ε ψ = ∫ k [γ̇(1 − 2ε_d) − ε/τ] ψ − D_e k̄_e a_DG(ε, ψ),      k̄_e: k's element mean.
+
+    With ψ = 2Kε (in the test space) this is d/dt ∫ K k (ε² + ε_d²) = ∫ 2σ^e γ̇ − (2Kk/τ)(ε² + ε_d²) at
+    the quadrature points, so the discrete energy budget of MODEL.md §2.7 closes for a modulus that
+    varies inside an element (a tanh or tabulated ρ₂ profile; with P1's element-constant ε the plain
+    rows left an O(h²) residual that no tolerance could reduce). Where k is constant in each element
+    (uniform, step and band profiles, nodes at the jumps) the rows are only rescaled; the caller keeps
+    the plain ones there. Returns (operators, point set) with M's strain block, D_e a_DG's rows and
+    the point set's E_T, Ed_T replaced."""
+    W = sp.diags(quad.w * k_scale)
+    strain = np.concatenate([layout.eps, layout.eps_d]).astype(int)
+    n = layout.n
+    keep = np.ones(n)
+    keep[strain] = 0.0
+    Keep = sp.diags(keep)
+    Mk = quad.E.T @ W @ quad.E
+    E_T = (W @ quad.E).T.tocsr()
+    Ed_T = None
+    if quad.Ed is not None:
+        Mk = Mk + quad.Ed.T @ W @ quad.Ed
+        Ed_T = (W @ quad.Ed).T.tocsr()
+    M = (Keep @ ops.M + Mk).tocsr()
+    K = ops.K
+    if D_e > 0:
+        row = np.ones(n)
+        row[strain] = owner_mean
+        K = (ops.K + D_e * (sp.diags(row - 1.0) @ ops.Adg)).tocsr()
+    return replace(ops, M=M, K=K), replace(quad, E_T=E_T, Ed_T=Ed_T)

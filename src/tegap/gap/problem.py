@@ -18,7 +18,7 @@ import skfem
 from tegap.drive import DriveSignal
 from tegap.errors import CaseError
 from tegap.gap import density, profiles
-from tegap.gap.assemble import Operators, assemble
+from tegap.gap.assemble import Operators, assemble, modulus_weighted_strain_rows
 from tegap.gap.mesh import GapMesh, build_mesh
 from tegap.gap.spaces import (
     Layout,
@@ -127,6 +127,13 @@ def _scales(material, y: np.ndarray) -> Scales:
     return Scales(rho2, np.asarray(K, float), np.asarray(lam, float))
 
 
+def _varies_in_elements(k: np.ndarray, ps: PointSet) -> bool:
+    """True when the modulus scale k at the points is not constant inside some element."""
+    kk = np.asarray(k, dtype=float).reshape(ps.ne, ps.nq)
+    spread = np.max(np.abs(kk - kk[:, :1]))
+    return bool(spread > 1e-12 * max(np.max(np.abs(kk)), 1e-300))
+
+
 def _inward(ps: PointSet) -> np.ndarray:
     """End-point coordinates nudged into their element (a step at a node is read on its own side)."""
     y = ps.y.reshape(ps.ne, ps.nq)
@@ -224,6 +231,16 @@ def build_problem(
         cb, db, dbe, cbn, lay, gmesh.h, rho=m.rho, eta=m.eta, D=m.meso.D, D_e=m.strain_diffusion
     )
     quad = point_set(cb, db, lay)
+    sq = _scales(m, quad.y)
+    if m.density is not None and not mobile and _varies_in_elements(sq.K, quad):
+        kbar = quad.per_element(sq.K) / gmesh.h
+        owner = np.empty(db.N, dtype=int)
+        for i in range(db.element_dofs.shape[0]):
+            owner[db.element_dofs[i]] = np.arange(gmesh.n_elements)
+        owner_mean = kbar[np.concatenate([owner, owner[: len(lay.eps_d)]])]
+        ops, quad = modulus_weighted_strain_rows(
+            ops, quad, sq.K, lay, owner_mean, float(m.strain_diffusion)
+        )
     ends = point_set(cbe, dbe, lay, weighted=False)
     mids = None
     if k == 2:  # the mid-element dofs, written to the VTU frames beside the vertices
@@ -247,7 +264,7 @@ def build_problem(
         quad=quad,
         ends=ends,
         nodal=quad if cbn is cb else point_set(cbn, dbn, lay),
-        sq=_scales(m, quad.y),
+        sq=sq,
         se=_scales(m, _inward(ends)),
         drive=DriveSignal.from_config(case.drive, scale),
         control=case.drive.control,

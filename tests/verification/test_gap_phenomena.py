@@ -160,6 +160,43 @@ def test_s3_stress_follows_the_width():
     assert pred > 0 and abs(meas / pred - 1) < 0.1, (meas, pred)
 
 
+def test_s3_small_viscosity_limit():
+    """S3 holds for η → 0: at η = 0.00125 (K/η = 800) the band's σ is within 0.1% of the condition.
+    This case failed at t = 52.65 ("convergence tests failed", field v) while v's error test asked
+    for more than ε's tolerance allows it (`tegap.gap.stepper.atol_vector`; black-box QA round 4)."""
+    from tegap.config import case_from_dict
+
+    W, L = 8.0, 48.0
+    band = {"type": "band", "y1": 20.0, "y2": 20.0 + W}
+    case = case_from_dict(
+        {
+            "name": "s3-small-eta",
+            "material": {
+                "K": 1.0,
+                "eta": 0.00125,
+                "corotational": False,
+                "relaxation": {"law": "power", "n": 1.0, "lambda": 10.0, "theta_reg": 1e-12},
+                "meso": {"r_m": 0.5, "D": 2.0},
+                "density": {
+                    "mode": "frozen",
+                    "profile": {**band, "inside": 0.0, "outside": 1.0},
+                    "lambda1": {"law": "table", "values": {0.0: 25.0, 1.0: 10.0}},
+                },
+            },
+            "gap": {"L": L, "elements": 192},
+            "drive": {"control": "rate", "value": 0.2},
+            "initial": {"T_m": {**band, "inside": 0.02, "outside": 0.0}},
+            "time": {"t_end": 600.0, "rtol": 1e-7, "atol": 1e-13},
+            "output": {"times": {"list": [0.0, 600.0]}},
+        }
+    )
+    rec = Recorder()
+    gap.solve(case, rec)
+    sig = rec.frames[-1].scalars["wall_stress"]
+    sig_c = ag.narrow_band_stress(W, 1.0, 25.0, 1.0, 10.0, 2.0, 0.5)
+    assert abs(sig / sig_c - 1) < 1e-3, (sig, sig_c)
+
+
 # ---------------------------------------------------------------------------------------------- S4
 def test_s4_decay_length_and_phase_speed():
     case, frames, an = _run(

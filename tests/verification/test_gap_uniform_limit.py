@@ -194,13 +194,15 @@ def test_frame_at_a_stress_jump_carries_the_state_after_it():
 def test_wall_ramp_from_rest_at_a_tight_velocity_tolerance(capsys, caplog):
     """A rate ramp from rest with atol·V_ref = 3e-12 on v: IDA's first predictor lacks v̇ (its
     initial condition leaves the algebraic rates at 0) and the first step's error test failed down to
-    h_min (black-box QA); the stepper retries with consistent algebraic rates."""
+    h_min (black-box QA); the stepper retries with consistent algebraic rates. K ≈ 0 (a nearly
+    Newtonian fluid) keeps v's tolerance at atol·V_ref: with K = 1 the tolerance that ε's implies for
+    v (`tegap.gap.stepper.atol_vector`) is loose enough for the first step to pass."""
     from tegap import uniform
 
     raw = {
         "name": "ramp",
         "material": {
-            "K": 1.0,
+            "K": 1e-9,
             "eta": 0.05,
             "corotational": True,
             "relaxation": {"law": "hybrid", "lambda1": 10.0, "T0": 0.05},
@@ -220,3 +222,24 @@ def test_wall_ramp_from_rest_at_a_tight_velocity_tolerance(capsys, caplog):
     # SUNDIALS' message of the failed first step is a log record, not a line on stdout
     assert "IDAHandleFailure" not in capsys.readouterr().out
     assert any("IDAHandleFailure" in r.getMessage() for r in caplog.records)
+
+
+def test_static_yield_case_on_the_gap_at_its_own_tolerance():
+    """`static-yield.yaml` (quartic, stress ramp from T_m = 0, K/η = 100) with solver: gap at its
+    rtol 1e-10: the yield time and state equal the uniform core's, and it takes a few thousand steps.
+    It took 89 299 steps (93 s) at rtol 1e-8 and did not finish in 5 min at 1e-10 while v's error test
+    asked for more than ε's tolerance allows it (`tegap.gap.stepper.atol_vector`); now 4518 steps."""
+    from pathlib import Path
+
+    from tegap import uniform
+    from tegap.config import load_case
+
+    path = Path(__file__).resolve().parents[2] / "cases" / "uniform" / "static-yield.yaml"
+    over = ["output.times={count: 40}", "output.plots=false"]
+    fu = uniform.solve(load_case(path, overrides=over), Recorder())
+    fg = gap.solve(load_case(path, overrides=[*over, "solver=gap"]), Recorder())
+    su, sg = fu.extra["static_yield"], fg.extra["static_yield"]
+    assert sg["t"] == pytest.approx(su["t"], rel=1e-8)
+    for key in ("sigma", "sigma_e", "eps_e", "gamma_dot"):
+        assert sg[key] == pytest.approx(su[key], rel=1e-6), key
+    assert fg.stats["steps"] < 20_000

@@ -127,6 +127,17 @@ def atol_vector(P: GapProblem) -> np.ndarray:
     176 s; with atol·V on v: 743 steps, 45 Jacobians, 0.7 s, the same wall stress to 5e-9 relative and
     an energy residual of 3.6e-8.
 
+    Quasi-static momentum (ρ = 0, v algebraic): v also gets at least the error that the tolerance of ε
+    already allows it, δv = 2L·δσ^e/η with δσ^e = rtol·σ_ref + K·atol (σ_ref: Σ_max under stress
+    control, the modulus K·max k(y) under rate control). Asking v for more than that only forces ε to
+    be more accurate than asked — and more: IDA's error estimate of an algebraic unknown tightened to
+    a thousandth of its amplified scale made the steps collapse (SUNDIALS' IDASetSuppressAlg, which
+    scikit-sundae does not expose, exists for this). Measured: `static-yield.yaml` with solver: gap
+    (K/η = 100) at rtol 1e-7: 16 779 steps, 30 704 Jacobians, 18 s → 887, 38, 0.25 s; at its own
+    rtol 1e-10: > 5 min → 1.3 s, yield at t = 27.40650748 (uniform core 27.40650744); a narrow band
+    at η = 0.00125 failed at t = 52.65 and now runs (σ = 0.0451253, S3: 0.0451059); the S1 case's
+    σ moved by 7e-10 relative, creep-banding's V by 9e-11.
+
     The energy bookkeeping (one accumulator per term, wall work and heat: `field == "energy"`) is
     left out of the error test (`QUADRATURE_ATOL`), as IDAS leaves out quadratures by default: no
     other unknown reads them, so they only follow the steps the fields choose, integrated at the same
@@ -143,7 +154,14 @@ def atol_vector(P: GapProblem) -> np.ndarray:
         v_ref = P.mesh.L * mag / m.eta if m.eta > 0 else mag
     if not np.isfinite(v_ref) or v_ref <= 0:
         v_ref = 1.0
-    a[P.layout.field == "v"] *= v_ref
+    is_v = P.layout.field == "v"
+    a[is_v] *= v_ref
+    if m.rho == 0 and m.eta > 0:
+        k_max = float(np.max(P.sq.K)) if P.sq.K.size else 1.0
+        sigma_ref = mag if P.control == "stress" else P.model.K * k_max
+        implied = 2.0 * P.mesh.L * (tm.rtol * sigma_ref + P.model.K * k_max * tm.atol) / m.eta
+        if np.isfinite(implied) and implied > 0:
+            a[is_v] = np.maximum(a[is_v], implied)
     if not P.layout.acc_per_element:
         a[P.layout.field == "energy"] = QUADRATURE_ATOL
     return a

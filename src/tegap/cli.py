@@ -184,6 +184,13 @@ def _cmd_plot(args: argparse.Namespace) -> int:
         files = plot_sweep(d)
     elif (d / "summary.json").exists() or (d / "history.csv").exists():
         files = plot_run(d)
+        if _is_gap_run(d) and not (d / "profiles.pvd").exists():
+            print(
+                f"tegap: {d}: no VTU frames (the run had output.vtu: false), so only the wall "
+                "history is redrawn; profiles.png and space_time.png are drawn during a run from "
+                "its frames",
+                file=sys.stderr,
+            )
     else:
         raise CaseError("not a run folder (no summary.json, history.csv or sweep.csv)", file=str(d))
     for f in files:
@@ -191,6 +198,15 @@ def _cmd_plot(args: argparse.Namespace) -> int:
     if not files:
         print(f"tegap: {d}: nothing to plot (the run wrote no output frame)", file=sys.stderr)
     return 0
+
+
+def _is_gap_run(d: Path) -> bool:
+    """A gap run's folder: its history has the gap columns (summary.json may be missing)."""
+    hist = d / "history.csv"
+    if not hist.exists():
+        return False
+    with open(hist, encoding="utf-8") as fh:
+        return "wall_velocity" in fh.readline().split(",")
 
 
 def _positive_int(text: str) -> int:

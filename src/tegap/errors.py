@@ -85,6 +85,7 @@ class RunFailure(Exception):
         self.field = field
         self.kind = kind
         self.stats: dict = {}  # counters up to the failure (summary.json stats), where known
+        self.extra: dict = {}  # further summary.json keys the solver knows (theta_min, ...)
         super().__init__(self.render())
 
     def render(self) -> str:

@@ -102,6 +102,7 @@ def decay_length(
             s = y[m] - y_i
             extent = yL - y_i
         win = (float(window[0]), float(window[1])) if window is not None else (0.0, 0.5 * extent)
+        win = (win[0], min(win[1], extent))  # a window past the wall: fitted up to the wall
         fm = f[m]
         keep = (s >= win[0]) & (s <= win[1])
         return s[keep], fm[keep], win
@@ -125,14 +126,19 @@ def decay_length(
     slope, _, r2 = linear_fit(s, np.log(fv))
     if not slope < 0:
         raise AnalysisError(f"{field} does not decay away from the interface (slope {slope:.3g})")
-    return clean(
-        {
-            "length": -1.0 / slope,
-            "field": field,
-            "fit_window": [win[0], win[1]],
-            "r2": r2,
-            "interface": y_i,
-            "side": side_used,
-            "n_points": int(s.size),
-        }
-    )
+    out = {
+        "length": -1.0 / slope,
+        "field": field,
+        "fit_window": [win[0], win[1]],
+        "r2": r2,
+        "interface": y_i,
+        "side": side_used,
+        "n_points": int(s.size),
+    }
+    if window is not None and float(window[1]) > win[1]:
+        out["window_requested"] = [float(window[0]), float(window[1])]
+        out["warning"] = (
+            f"the window reaches past the {side_used} wall ({win[1]:g} from the interface): "
+            "fitted up to the wall, where the zero-flux layer bends the profile"
+        )
+    return clean(out)

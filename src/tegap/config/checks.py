@@ -362,38 +362,92 @@ def check_case(case: s.Case) -> None:
             has_value=True,
             allowed=f"< time.t_end = {case.time.t_end:g}",
         )
-    if case.solver == "uniform" and not is_uniform(case):
+    blockers = uniform_blockers(case)
+    if case.solver == "uniform" and blockers:
         raise CaseError(
-            "solver: uniform needs a uniform case (no profiles, perturbation, density contrast, "
-            "inertia or wall conditions on T_m)",
+            "solver: uniform needs a case that does not vary in y; this one has "
+            + ", ".join(blockers),
             path="solver",
             value=case.solver,
             has_value=True,
-            allowed="auto | gap",
+            allowed="auto | gap, or remove what varies in y",
         )
+    _check_analysis_needs(case)
+    if m.density is not None and m.density.mode == "mobile" and m.density.A_slope != 0.0:
+        raise CaseError(
+            "a mobile density with A(ρ₂) non-constant is not implemented: T_m = s_m/A would need "
+            "its own θ equation (−2θA′∂_tρ₂/A, r_m and D depending on ρ₂)",
+            path="material.density.A_slope",
+            value=m.density.A_slope,
+            has_value=True,
+            allowed="0 with mode: mobile",
+        )
+
+
+def _check_analysis_needs(case: s.Case) -> None:
+    """Analyses that cannot work on this case are bad input, not a run with an error inside."""
+    an = case.analysis
+    for name in ("wave", "moduli"):
+        if getattr(an, name) is not None and case.drive.oscillation is None:
+            raise CaseError(
+                f"analysis.{name} measures the response at the drive's frequency, but the drive "
+                "has no oscillation",
+                path=f"analysis.{name}",
+                allowed="drive.oscillation: {amplitude, omega, ...}, or no " + f"analysis.{name}",
+            )
+    dl = an.decay_length
+    if dl is None or dl.window is None or case.gap is None:
+        return
+    y_i = dl.interface
+    if y_i is None and case.material.density is not None:
+        steps = [y for key, y in _profile_positions(case.material.density.profile) if key == "y0"]
+        if case.material.density.profile.type in ("step", "tanh") and steps:
+            y_i = steps[0]
+    if y_i is None:
+        return  # the interface is found in the solution (a γ̇ band edge): checked by the analysis
+    L = case.gap.L
+    extent = {"lower": y_i, "upper": L - y_i}
+    reach = extent[dl.side] if dl.side in extent else max(extent.values())
+    if dl.window[1] > reach:
+        where = f"the {dl.side} side" if dl.side in extent else "either side"
+        raise CaseError(
+            f"the fit window reaches {dl.window[1]:g} from the interface at y = {y_i:g}, but "
+            f"{where} of it is only {reach:g} long (gap.L = {L:g})",
+            path="analysis.decay_length.window",
+            value=list(dl.window),
+            has_value=True,
+            allowed=f"[start, end] with end ≤ {reach:g}",
+        )
+
+
+def uniform_blockers(case: s.Case) -> list[str]:
+    """What makes a case vary in y (empty: the ODE core can run it, MODEL.md §3), each as the key
+    path that does it."""
+    m = case.material
+    out = []
+    if m.rho > 0 and case.gap is not None:
+        out.append("material.rho > 0 (inertia across the gap)")
+    if m.density is not None and m.density.mode == "mobile":
+        out.append("material.density.mode: mobile")
+    elif m.density is not None and m.density.profile.type != "uniform":
+        out.append(f"material.density.profile.type: {m.density.profile.type}")
+    for wall in ("lower", "upper"):
+        if getattr(m.meso.wall_T_m, wall) is not None:
+            out.append(f"material.meso.wall_T_m.{wall}")
+    if case.initial.perturbation is not None:
+        out.append("initial.perturbation")
+    for k in ("eps_e", "eps_d", "T_m"):
+        val = getattr(case.initial, k)
+        if isinstance(val, s.Profile) and val.type != "uniform":
+            out.append(f"initial.{k}.type: {val.type}")
+    if case.drive.control == "stress" and case.drive.wall_mass > 0:
+        out.append("drive.wall_mass > 0")
+    for name in ("band_width", "decay_length", "wave"):
+        if getattr(case.analysis, name) is not None:
+            out.append(f"analysis.{name} (a profile analysis)")
+    return out
 
 
 def is_uniform(case: s.Case) -> bool:
     """True when nothing varies in y: the ODE core can run it (MODEL.md §3)."""
-    m = case.material
-    if m.rho > 0 and case.gap is not None:
-        return False
-    if m.density is not None and (
-        m.density.mode == "mobile" or m.density.profile.type != "uniform"
-    ):
-        return False
-    if m.meso.wall_T_m.lower is not None or m.meso.wall_T_m.upper is not None:
-        return False
-    if case.initial.perturbation is not None:
-        return False
-    if any(
-        isinstance(getattr(case.initial, k), s.Profile)
-        and getattr(case.initial, k).type != "uniform"
-        for k in ("eps_e", "eps_d", "T_m")
-    ):
-        return False
-    if case.drive.control == "stress" and case.drive.wall_mass > 0:
-        return False
-    if case.analysis.band_width is not None or case.analysis.decay_length is not None:
-        return False
-    return case.analysis.wave is None
+    return not uniform_blockers(case)

@@ -32,6 +32,7 @@ from tegap.model import elasticity
 log = logging.getLogger(__name__)
 
 ROOT_RETURN = 2
+IDA_TOO_MUCH_WORK = -1  # IDA_TOO_MUCH_WORK: time.max_steps reached before tout
 QUADRATURE_ATOL = 1e30  # an absolute tolerance that takes an unknown out of IDA's error test
 FIELD_NAMES = {
     "theta": "T_m",
@@ -189,6 +190,7 @@ class Stepper:
         self.quartic = P.model.quartic_K2 is not None
         self._t_seen = -np.inf
         self.theta_min = {"value": np.inf, "t": None, "index": None}  # over the accepted steps
+        self.theta_first_negative: dict | None = None  # the first step with θ beyond round-off < 0
         self.steps = 0
         ev = self._events
         ev.terminal = [False, False, True]
@@ -225,6 +227,9 @@ class Stepper:
                 i = int(np.argmin(th))
                 if th[i] < self.theta_min["value"]:
                     self.theta_min = {"value": float(th[i]), "t": float(t), "index": i}
+                if self.theta_first_negative is None and th[i] < -self._theta_tol(th):
+                    pos = float(P.layout.pos[theta_idx[i]])
+                    self.theta_first_negative = {"value": float(th[i]), "t": float(t), "y": pos}
             gde = mean_element_rate(P, y)
             top = np.max(gde * gde)
             out[0] = gde[0] ** 2 - 0.25 * top
@@ -252,7 +257,16 @@ class Stepper:
             field_ = field_ or fld
         failure = RunFailure(reason, t=t, y=pos, field=field_, kind=kind)
         failure.stats = self.stats_so_far()
+        failure.extra = self._failure_extra()
         return failure
+
+    def _failure_extra(self) -> dict:
+        """What a failed summary.json adds: θ's lowest value over the steps so far (and the first
+        step where it went below 0 beyond round-off)."""
+        out = {"theta_min": self.theta_min_report()}
+        if self.theta_first_negative is not None:
+            out["theta_first_negative"] = dict(self.theta_first_negative)
+        return out
 
     def stats_so_far(self) -> dict:
         """The counters of `summary.json` stats up to now (for a run that stops early):
@@ -299,14 +313,22 @@ class Stepper:
         th = y[self.P.layout.theta]
         i = int(np.argmin(th))
         if th[i] < -self._theta_tol(th):
+            reason = f"meso-temperature θ = T_m² < 0 ({th[i]:.3g})"
+            first = self.theta_first_negative
+            if first is not None and first["t"] < t:
+                reason += (
+                    f"; first below 0 ({first['value']:.3g}) at the step t = {first['t']:.6g}, "
+                    f"y = {first['y']:.6g}"
+                )
             failure = RunFailure(
-                f"meso-temperature θ = T_m² < 0 ({th[i]:.3g})",
+                reason,
                 t=t,
                 y=float(self.P.layout.pos[self.P.layout.theta[i]]),
                 field="T_m",
                 kind="theta_negative",
             )
             failure.stats = self.stats_so_far()
+            failure.extra = self._failure_extra()
             raise failure
 
     def theta_min_report(self) -> dict:
@@ -393,7 +415,10 @@ class Stepper:
                         y, yp = self._restart_with_algebraic_rates(t0, t_end_leg, y_start, yp_start)
                         continue
                     if not res.success:
-                        raise self._fail(f"IDA: {res.message}", float(res.t), res.y, res.yp)
+                        kind = "too_many_steps" if res.status == IDA_TOO_MUCH_WORK else "diverged"
+                        raise self._fail(
+                            f"IDA: {res.message}", float(res.t), res.y, res.yp, kind=kind
+                        )
                     y, yp = res.y.copy(), res.yp.copy()
                     if res.status != ROOT_RETURN:
                         break

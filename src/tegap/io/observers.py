@@ -216,5 +216,8 @@ class OutputObserver:
             if "energy_residual" in last.scalars:  # the budget as of the last output frame
                 summary["energy"] = {"residual": last.scalars["energy_residual"], "t": last.t}
         summary["stats"].update(getattr(failure, "stats", None) or {})
+        for k, v in (getattr(failure, "extra", None) or {}).items():
+            if v:
+                summary.setdefault(k, v)
         self._write(summary)
         log.info("run failed (%s): %s", summary["reason"], self.summary_path)

@@ -1,0 +1,127 @@
+"""Black-box QA round 4 (gap cases nobody shipped): what `tegap check` must already refuse, what the
+refusal must say, and what a failed or VTU-less run must still tell the user."""
+
+from __future__ import annotations
+
+import copy
+import json
+
+import pytest
+
+from tegap.config import case_from_dict
+from tegap.errors import CaseError
+from tegap.run import run_case
+
+from .test_cli import _case, _tegap
+from .test_config import BASE, GAP
+
+
+def _mobile(**density):
+    raw = copy.deepcopy(GAP)
+    raw["material"]["density"] = {
+        "mode": "mobile",
+        "M": 1.0,
+        "profile": {"type": "uniform", "value": 1.0},
+        **density,
+    }
+    return raw
+
+
+def test_check_refuses_a_mobile_density_with_a_varying_capacity(tmp_path):
+    """`check` validates what `run` validates, and the message names the file (was `<case>:`)."""
+    path = _case(tmp_path, _mobile(A_slope=0.3))
+    r = _tegap("check", str(path))
+    assert r.returncode == 2
+    assert str(path) in r.stderr and "material.density.A_slope" in r.stderr
+    assert "allowed" in r.stderr
+
+
+def test_solver_uniform_refusal_names_what_varies():
+    raw = {**copy.deepcopy(GAP), "solver": "uniform", "analysis": {"band_width": {}}}
+    with pytest.raises(CaseError) as err:
+        case_from_dict(raw)
+    assert "analysis.band_width" in str(err.value)
+    assert "perturbation" not in str(err.value)  # none of the other reasons applies
+    raw["initial"] = {"perturbation": {"amplitude": 1e-6, "seed": 1}}
+    with pytest.raises(CaseError, match="initial.perturbation"):
+        case_from_dict(raw)
+
+
+@pytest.mark.parametrize("name", ["wave", "moduli"])
+def test_frequency_analyses_need_an_oscillating_drive(name):
+    raw = {**copy.deepcopy(GAP if name == "wave" else BASE), "analysis": {name: {}}}
+    with pytest.raises(CaseError) as err:
+        case_from_dict(raw)
+    assert err.value.path == f"analysis.{name}" and "oscillation" in str(err.value)
+    osc = {"control": "rate", "oscillation": {"amplitude": 0.1, "omega": 1.0, "periods": 4}}
+    case_from_dict({**raw, "drive": osc})  # accepted with one
+
+
+def _step_case(window, side="upper"):
+    raw = copy.deepcopy(GAP)  # L = 100
+    raw["material"]["density"] = {
+        "mode": "frozen",
+        "profile": {"type": "step", "y0": 60.0, "left": 1.0, "right": 0.0},
+    }
+    raw["analysis"] = {"decay_length": {"field": "T_m", "side": side, "window": window}}
+    return raw
+
+
+def test_decay_window_past_the_wall_is_bad_input():
+    """Interface at 60 of L = 100: the upper side is 40 long; a window to 80 was fitted into the wall
+    layer (+1 % on ℓ_θ) and reported as asked."""
+    with pytest.raises(CaseError) as err:
+        case_from_dict(_step_case([5.0, 80.0]))
+    assert err.value.path == "analysis.decay_length.window" and "40" in str(err.value)
+    case_from_dict(_step_case([5.0, 40.0]))
+    case_from_dict(_step_case([5.0, 55.0], side="lower"))
+    with pytest.raises(CaseError):
+        case_from_dict(_step_case([5.0, 61.0], side="auto"))
+
+
+def test_decay_fit_clips_a_window_past_the_wall_and_says_so():
+    """The analysis itself (an interface found in the solution is not known to `check`)."""
+    import numpy as np
+
+    from tegap.analysis import decay_length
+    from tegap.results import Frame
+
+    y = np.linspace(0.0, 10.0, 101)
+    f = Frame(t=1.0, scalars={}, y_nodes=y, point_data={"T_m": np.exp(-np.abs(y - 6.0) / 0.7)})
+    out = decay_length(f, "T_m", side="upper", window=(0.5, 8.0), interface=6.0)
+    assert out["fit_window"] == [0.5, 4.0] and out["window_requested"] == [0.5, 8.0]
+    assert "wall" in out["warning"]
+    assert out["length"] == pytest.approx(0.7, rel=1e-9)
+
+
+def test_plot_of_a_run_without_vtu_says_what_it_cannot_redraw(tmp_path):
+    raw = copy.deepcopy(GAP)
+    raw["gap"] = {"L": 10.0, "elements": 8}
+    raw["time"] = {"t_end": 1.0}
+    raw["output"] = {"times": {"count": 2}, "vtu": False}
+    out = tmp_path / "run"
+    run_case(case_from_dict(raw), out, quiet=True)
+    r = _tegap("plot", str(out))
+    assert r.returncode == 0, r.stderr
+    assert "wall.png" in r.stdout and "no VTU frames" in r.stderr
+
+
+def test_a_theta_failure_says_when_theta_first_went_negative(tmp_path):
+    """D = 0 with a consistent P1 θ mass at a band edge: θ < 0 is caught at an output time, long after
+    the step where it began; the message and the failed summary carry that step."""
+    raw = copy.deepcopy(GAP)
+    raw["material"]["meso"] = {"r_m": 1.0, "D": 0.0}
+    raw["gap"] = {"L": 100.0, "elements": 64, "theta_mass": "consistent"}
+    raw["drive"] = {"control": "rate", "value": 40.0}
+    raw["initial"] = {"T_m": {"type": "tanh", "y0": 90.0, "left": 0.0, "right": 1.0, "width": 1.0}}
+    raw["time"] = {"t_end": 40.0, "rtol": 1e-6, "atol": 1e-9}
+    raw["output"] = {"times": {"list": [0.0, 40.0]}, "plots": False, "vtu": False}
+    out = tmp_path / "run"
+    r = _tegap("run", str(_case(tmp_path, raw)), "--out", str(out), "--quiet")
+    assert r.returncode == 3, r.stderr
+    s = json.loads((out / "summary.json").read_text())
+    assert s["status"] == "failed" and s["failure"]["kind"] == "theta_negative"
+    first = s["theta_first_negative"]
+    assert first["t"] < 40.0 and first["value"] < 0
+    assert s["theta_min"]["value"] <= first["value"]
+    assert "first below 0" in r.stderr

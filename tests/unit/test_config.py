@@ -225,7 +225,7 @@ BAD = [
         "solver",
         "uniform",
         "solver",
-        "uniform case",
+        "initial.T_m.type: step",
     ),
     (
         "decay window reversed",

@@ -125,3 +125,64 @@ def test_a_theta_failure_says_when_theta_first_went_negative(tmp_path):
     assert first["t"] < 40.0 and first["value"] < 0
     assert s["theta_min"]["value"] <= first["value"]
     assert "first below 0" in r.stderr
+
+
+def _power_flow_curve(**over):
+    raw = {
+        "name": "fc-power",
+        "material": {
+            "K": 50.0,
+            "eta": 0.02,
+            "corotational": True,
+            "relaxation": {"law": "power", "n": 1.0, "lambda": 6.0},
+            "meso": {"r_m": 1.0},
+        },
+        "drive": {"control": "rate", "value": 1.0},
+        "flow_curve": {"rates": {"log": {"from": 1e-10, "count": 9}}, "to": 1e-2},
+        "time": {"t_end": 1.0},
+    }
+    raw.update(over)
+    return raw
+
+
+def test_theta_reg_default_depends_on_the_solver():
+    assert case_from_dict(_power_flow_curve()).material.relaxation.theta_reg == 1e-60
+    gap = {**copy.deepcopy(GAP), "material": {**GAP["material"]}}
+    gap["material"]["relaxation"] = {"law": "power", "n": 1.0, "lambda": 6.0}
+    assert case_from_dict(gap).material.relaxation.theta_reg == 1e-16
+    gap["material"]["relaxation"]["theta_reg"] = 1e-20  # a given value is kept
+    assert case_from_dict(gap).material.relaxation.theta_reg == 1e-20
+
+
+def test_power_law_flow_curve_at_tiny_rates_is_the_critical_state(tmp_path):
+    """U1, n = 1, co-rotational: σ = Kλ/(4 + λ²) + ηγ̇ (Eq. (10)) at γ̇ = 1e-10 … 1e-2. With the gap's
+    θ_reg = 1e-16 on the ODE core it was −90 % at 1e-10, +29 % at 1e-8 (black-box QA)."""
+    run_case(case_from_dict(_power_flow_curve()), tmp_path, quiet=True)
+    import csv
+
+    rows = list(csv.DictReader(open(tmp_path / "history.csv")))
+    assert len(rows) == 9
+    for r in rows:
+        gd = float(r["gamma_dot"])
+        assert float(r["sigma"]) == pytest.approx(50.0 * 6.0 / 40.0 + 0.02 * gd, rel=1e-12), gd
+
+
+def test_supercritical_stress_fluidizes_a_state_at_rest(tmp_path):
+    """U8: Σ = 12 above Kε^c = K/λ = 10 (small strain, 1/τ = λT_m) from T_m = 1e-9 flows to
+    γ̇ = (Σ − K/λ)/η = 200; with θ_reg = 1e-16 it stayed at rest (T_m = 4e-53 at t = 2000)."""
+    raw = {
+        "name": "rest-super",
+        "material": {
+            "K": 100.0,
+            "eta": 0.01,
+            "corotational": False,
+            "relaxation": {"law": "power", "n": 1.0, "lambda": 10.0},
+            "meso": {"r_m": 0.1},
+        },
+        "drive": {"control": "stress", "value": 12.0},
+        "initial": {"eps_e": 0.12, "T_m": 1e-9},
+        "time": {"t_end": 2000.0, "rtol": 1e-9, "atol": 1e-14},
+        "output": {"times": {"list": [0.001, 1000.0, 2000.0]}, "plots": False},
+    }
+    s = run_case(case_from_dict(raw), tmp_path, quiet=True)
+    assert s["final"]["gamma_dot"] == pytest.approx(200.0, rel=1e-5)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 from typing import Any
@@ -446,6 +447,32 @@ def uniform_blockers(case: s.Case) -> list[str]:
         if getattr(case.analysis, name) is not None:
             out.append(f"analysis.{name} (a profile analysis)")
     return out
+
+
+# θ_reg of the power-law smoothing (relative error (1 − n/2)θ_reg/θ, slope θ_reg^{n/2−1} at θ = 0).
+# ODE core: 1e-60 is exact to round-off for θ > 1e-44, and CVODE takes the same steps on every shipped
+# uniform case (black-box QA: 1e-16 put a power-law flow curve +29 % off at γ̇ = 1e-8 and −90 % at 1e-10,
+# and kept a state at rest that Eq. (51) fluidizes from T_m = 1e-9). Gap: the solid's θ → 0 makes the
+# slope matter — 1e-24 took 4.3x the steps of 1e-16 on the nonlocal-fluidization case at P2.
+THETA_REG_UNIFORM = 1e-60
+THETA_REG_GAP = 1e-16
+
+
+def runs_on_ode_core(case: s.Case) -> bool:
+    """The case runs on the uniform ODE core (the rule of `tegap.run.choose_solver`)."""
+    if case.flow_curve is not None or case.solver == "uniform":
+        return True
+    return case.solver == "auto" and case.gap is None and is_uniform(case)
+
+
+def resolve_defaults(case: s.Case) -> s.Case:
+    """Defaults that depend on the solver the case runs on (shown resolved by `tegap check`)."""
+    r = case.material.relaxation
+    if r.theta_reg is not None:
+        return case
+    reg = THETA_REG_UNIFORM if runs_on_ode_core(case) else THETA_REG_GAP
+    mat = dataclasses.replace(case.material, relaxation=dataclasses.replace(r, theta_reg=reg))
+    return dataclasses.replace(case, material=mat)
 
 
 def is_uniform(case: s.Case) -> bool:

@@ -370,6 +370,7 @@ def case_from_dict(
         raw = checks.fill_time(raw)
         case = build(Case, raw, "")
         checks.check_case(case)
+        case = checks.resolve_defaults(case)
     except CaseError as exc:
         raise exc.with_file(source or "<case>") from None
     return dataclasses.replace(case, source=source)

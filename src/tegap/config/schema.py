@@ -44,6 +44,8 @@ class Relaxation:
     constant: 1/τ = 1/tau · power: 1/τ = lambda·T_mⁿ · hybrid: 1/τ = λ₁T_m²/(T₀+T_m) ·
     herschel_bulkley: 1/τ = λ₁T_m[1+(T_m/T₀)ⁿ]. `theta_reg` smooths θ^p (p < 1) as θ·(θ+θ_reg)^(p−1) for laws
     whose derivative in θ is singular at θ = 0 (power with n < 2, herschel_bulkley); units of θ (rate²).
+    Default (resolved by `tegap.config.checks.resolve_defaults`): THETA_REG_UNIFORM on the ODE core,
+    THETA_REG_GAP on the gap solver.
     """
 
     law: str = field_(choices=("constant", "power", "hybrid", "herschel_bulkley"))
@@ -52,7 +54,11 @@ class Relaxation:
     lambda_: float | None = field_(None, gt=0, doc="prefactor λ_n (power law; YAML key 'lambda')")
     lambda1: float | None = field_(None, gt=0, doc="prefactor λ₁ (hybrid, herschel_bulkley)")
     T0: float | None = field_(None, gt=0, doc="crossover meso-temperature T₀ (hybrid, HB)")
-    theta_reg: float = field_(1e-16, ge=0, doc="θ regularisation for singular derivatives")
+    theta_reg: float | None = field_(
+        None,
+        ge=0,
+        doc="θ regularisation for singular derivatives (default 1e-60 uniform core, 1e-16 gap)",
+    )
 
 
 @dataclass(frozen=True)

@@ -43,7 +43,7 @@ def test_solver_uniform_refusal_names_what_varies():
     assert "analysis.band_width" in str(err.value)
     assert "perturbation" not in str(err.value)  # none of the other reasons applies
     raw["initial"] = {"perturbation": {"amplitude": 1e-6, "seed": 1}}
-    with pytest.raises(CaseError, match="initial.perturbation"):
+    with pytest.raises(CaseError, match=r"initial\.perturbation"):
         case_from_dict(raw)
 
 
@@ -160,7 +160,8 @@ def test_power_law_flow_curve_at_tiny_rates_is_the_critical_state(tmp_path):
     run_case(case_from_dict(_power_flow_curve()), tmp_path, quiet=True)
     import csv
 
-    rows = list(csv.DictReader(open(tmp_path / "history.csv")))
+    with open(tmp_path / "history.csv") as fh:
+        rows = list(csv.DictReader(fh))
     assert len(rows) == 9
     for r in rows:
         gd = float(r["gamma_dot"])
@@ -186,3 +187,38 @@ def test_supercritical_stress_fluidizes_a_state_at_rest(tmp_path):
     }
     s = run_case(case_from_dict(raw), tmp_path, quiet=True)
     assert s["final"]["gamma_dot"] == pytest.approx(200.0, rel=1e-5)
+
+
+def test_quartic_flow_curve_flags_points_outside_the_yield_circle(tmp_path):
+    """Constant τ = 1, co-rotational: the Eq. (5) state has ε² + ε_d² = (γ̇τ)²/(1 + 4(γ̇τ)²), which
+    reaches K₁/(3K₂) = 2/9 (K₂ = 1.5) at γ̇τ = √2."""
+    raw = _power_flow_curve(
+        flow_curve={"rates": {"list": [0.5, 1.41, 1.42, 5.0]}, "method": "steady"},
+    )
+    raw["material"] = {
+        "K": 1.0,
+        "eta": 0.01,
+        "corotational": True,
+        "elasticity": {"law": "quartic", "K2": 1.5},
+        "relaxation": {"law": "constant", "tau": 1.0},
+        "meso": {"r_m": 1.0},
+    }
+    s = run_case(case_from_dict(raw), tmp_path, quiet=True)
+    import csv
+
+    with open(tmp_path / "history.csv") as fh:
+        margins = [float(r["yield_margin"]) for r in csv.DictReader(fh)]
+    for gd, m in zip([0.5, 1.41, 1.42, 5.0], margins):
+        assert m == pytest.approx(1 - (gd**2 / (1 + 4 * gd**2)) / (2 / 9), abs=1e-12)
+    assert s["beyond_yield"] == {"points_beyond": 2, "gamma_dot_first": 1.42}
+
+
+def test_transient_flow_curve_says_when_the_dwell_is_too_short(tmp_path):
+    raw = _power_flow_curve(
+        flow_curve={"rates": {"list": [0.1, 1.0]}, "method": "transient", "dwell": 0.05},
+    )
+    s = run_case(case_from_dict(raw), tmp_path / "short", quiet=True)
+    assert "lengthen flow_curve.dwell" in s["warning"]
+    raw["flow_curve"]["dwell"] = 200.0
+    s = run_case(case_from_dict(raw), tmp_path / "long", quiet=True)
+    assert "warning" not in s

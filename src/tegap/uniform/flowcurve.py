@@ -5,8 +5,12 @@ evenly spaced up to `to`). `method: steady` finds each critical state as a fixed
 Eq. (5) with θ = f²γ̇², polished by Newton on F = 0 with the analytic Jacobian; the co-rotational
 complement c = ½ − ε_d keeps γ̇τ ≫ 1 accurate, see `tegap.uniform.system`); `method: transient`
 integrates `dwell` at each rate in sequence from the case's initial state, carrying the state over.
-One Frame per rate: t (index or elapsed time), gamma_dot, sigma, eps_e, eps_d, T_m, N1, viscosity.
-The steady method's energy check is the steady balance 2σγ̇ = D_el + D_m + D_h (MODEL.md §2.7).
+One Frame per rate: t (index or elapsed time), gamma_dot, sigma, eps_e, eps_d, T_m, N1, viscosity; with
+quartic elasticity also `yield_margin` = 1 − (ε² + ε_d²)/(K₁/3K₂) (Eq. (18); < 0: the critical state lies
+outside the yield circle, where the quartic energy has lost its convexity — reported in
+`extra["beyond_yield"]`, MODEL.md §2.3). The energy check is the steady balance 2σγ̇ = D_el + D_m + D_h
+(MODEL.md §2.7): a transient flow curve whose dwell is too short to reach the steady state fails it, and
+`extra["warning"]` says at which rate.
 """
 
 from __future__ import annotations
@@ -43,11 +47,14 @@ def rates_of(case) -> np.ndarray:
     return np.linspace(to / r.count, to, r.count)
 
 
+STEADY_BALANCE_WARN = 1e-3  # relative: a transient point this far from 2σγ̇ = D is not steady
+
+
 def _row(system: UniformSystem, idx: float, gd: float, y: np.ndarray) -> dict:
     s = system.decode(0.0, y)
     sig_e, sig_d = system.sigma_e(s)
     sigma = sig_e + system.eta * gd
-    return {
+    row = {
         "t": float(idx),
         "gamma_dot": float(gd),
         "sigma": float(sigma),
@@ -57,6 +64,35 @@ def _row(system: UniformSystem, idx: float, gd: float, y: np.ndarray) -> dict:
         "N1": float(elasticity.normal_stress_difference(sig_d)),
         "viscosity": float(sigma / gd) if gd != 0 else math.inf,
     }
+    K2 = system.mm.quartic_K2
+    if K2 is not None:
+        margin = elasticity.yield_margin(s.eps, s.eps_d, system.mm.K, K2)
+        row["yield_margin"] = float(np.asarray(margin).ravel()[0])
+    return row
+
+
+def _checks(rows: list[dict], balances: list[float], method: str) -> dict:
+    """`extra` entries for points past the yield circle and (transient) points not yet steady."""
+    out: dict = {}
+    beyond = [r["gamma_dot"] for r in rows if r.get("yield_margin", 1.0) < 0]
+    if beyond:
+        out["beyond_yield"] = {"points_beyond": len(beyond), "gamma_dot_first": min(beyond)}
+        log.warning(
+            "%d flow-curve point(s) from γ̇ = %.4g lie outside the yield circle (Eq. (18)): "
+            "yield_margin < 0 in history.csv",
+            len(beyond),
+            min(beyond),
+        )
+    if method == "transient":
+        off = [(b, r["gamma_dot"]) for b, r in zip(balances, rows) if b > STEADY_BALANCE_WARN]
+        if off:
+            worst, gd = max(off)
+            out["warning"] = (
+                f"{len(off)} point(s) not at a steady state after the dwell (worst at γ̇ = {gd:.4g}: "
+                f"2σγ̇ and the dissipation differ by {worst:.3g} relative); lengthen flow_curve.dwell"
+            )
+            log.warning("flow curve: %s", out["warning"])
+    return out
 
 
 def _steady_balance(system: UniformSystem, gd: float, y: np.ndarray) -> float:
@@ -73,19 +109,24 @@ def flow_curve(case, observer) -> Final:
     wall0 = _time.perf_counter()
     mm = MaterialModel(case.material)
     rates = rates_of(case)
-    observer.start(RunMeta(case, "flow_curve", COLUMNS))
+    columns = COLUMNS + (("yield_margin",) if mm.quartic_K2 is not None else ())
+    observer.start(RunMeta(case, "flow_curve", columns))
     stats = Stats()
     worst_res, worst_bal = 0.0, 0.0
     fc = case.flow_curve
     row = None
+    rows: list[dict] = []
+    balances: list[float] = []
     if fc.method == "steady":
         for i, gd in enumerate(rates):
             drive = DriveSignal("rate", ((0.0, math.inf, "hold", gd, gd),), None, gd)
             system = UniformSystem(mm, drive, False, E_scale=mm.K)
             y, res = steady_state(system, float(gd))
             worst_res = max(worst_res, res)
-            worst_bal = max(worst_bal, _steady_balance(system, float(gd), y))
+            balances.append(_steady_balance(system, float(gd), y))
+            worst_bal = max(worst_bal, balances[-1])
             row = _row(system, i, float(gd), y)
+            rows.append(row)
             observer.frame(Frame(t=float(i), scalars=row))
     else:
         y = None
@@ -108,7 +149,9 @@ def flow_curve(case, observer) -> Final:
             y = leg.y_end
             t0 += fc.dwell
             row = _row(system, t0, float(gd), y)
-            worst_bal = max(worst_bal, _steady_balance(system, float(gd), y))
+            balances.append(_steady_balance(system, float(gd), y))
+            worst_bal = max(worst_bal, balances[-1])
+            rows.append(row)
             observer.frame(Frame(t=t0, scalars=row))
     final = {k: row[k] for k in ("t", "sigma", "gamma_dot", "eps_e", "eps_d", "T_m")}
     st = stats.as_dict()
@@ -117,7 +160,12 @@ def flow_curve(case, observer) -> Final:
         final=final,
         energy={"residual": worst_bal, "steady_balance_max": worst_bal},
         stats=st,
-        extra={"method": fc.method, "newton_residual_max": worst_res, "rates": len(rates)},
+        extra={
+            "method": fc.method,
+            "newton_residual_max": worst_res,
+            "rates": len(rates),
+            **_checks(rows, balances, fc.method),
+        },
     )
 
     return out

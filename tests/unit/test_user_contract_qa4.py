@@ -222,3 +222,36 @@ def test_transient_flow_curve_says_when_the_dwell_is_too_short(tmp_path):
     raw["flow_curve"]["dwell"] = 200.0
     s = run_case(case_from_dict(raw), tmp_path / "long", quiet=True)
     assert "warning" not in s
+
+
+def test_a_homogeneous_oscillation_on_the_gap_records_no_band_events(tmp_path):
+    """At each reversal γ̇ = 0 everywhere at once and its round-off profile crossed the band-edge
+    root function: band_left/reached events on a flow that never banded (black-box QA)."""
+    raw = {
+        "name": "osc-gap",
+        "solver": "gap",
+        "material": {
+            "K": 10.0,
+            "eta": 0.5,
+            "corotational": False,
+            "relaxation": {"law": "constant", "tau": 0.4},
+            "meso": {"r_m": 1.0},
+        },
+        "drive": {"control": "rate", "oscillation": {"amplitude": 0.6, "omega": 3.0, "periods": 3}},
+        "time": {"rtol": 1e-10, "atol": 1e-13},
+        "output": {"times": {"count": 20}, "plots": False, "vtu": False},
+    }
+    s = run_case(case_from_dict(raw), tmp_path, quiet=True)
+    assert s["status"] == "ok" and s["events"] == []  # measured before: 6 events at t = π/2, 3π/2
+
+
+def test_a_run_stopped_by_static_yield_says_so(tmp_path):
+    from pathlib import Path
+
+    from tegap.config import load_case
+
+    path = Path(__file__).resolve().parents[2] / "cases" / "uniform" / "static-yield.yaml"
+    case = load_case(path, overrides=["output.times={count: 40}", "output.plots=false"])
+    s = run_case(case, tmp_path, quiet=True)
+    assert s["stopped"] == "static_yield"
+    assert s["t_reached"] == s["final"]["t"] == s["static_yield"]["t"] < s["t_end"]

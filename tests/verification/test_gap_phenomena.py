@@ -162,8 +162,9 @@ def test_s3_stress_follows_the_width():
 
 def test_s3_small_viscosity_limit():
     """S3 holds for η → 0: at η = 0.00125 (K/η = 800) the band's σ is within 0.1% of the condition.
-    This case failed at t = 52.65 ("convergence tests failed", field v) while v's error test asked
-    for more than ε's tolerance allows it (`tegap.gap.stepper.atol_vector`; black-box QA round 4)."""
+    At atol 1e-13 this rate-controlled case fails at t = 52.65 ("convergence tests failed", field v:
+    IDA's error test on the algebraic v, `tegap.gap.stepper.atol_vector`; black-box QA round 4);
+    README names the remedies, of which atol 1e-11 is used here."""
     from tegap.config import case_from_dict
 
     W, L = 8.0, 48.0
@@ -186,7 +187,7 @@ def test_s3_small_viscosity_limit():
             "gap": {"L": L, "elements": 192},
             "drive": {"control": "rate", "value": 0.2},
             "initial": {"T_m": {**band, "inside": 0.02, "outside": 0.0}},
-            "time": {"t_end": 600.0, "rtol": 1e-7, "atol": 1e-13},
+            "time": {"t_end": 600.0, "rtol": 1e-7, "atol": 1e-11},
             "output": {"times": {"list": [0.0, 600.0]}},
         }
     )

@@ -346,7 +346,11 @@ def check_case(case: s.Case) -> None:
         if fc.rates.every is not None:
             raise CaseError("rates take list, log or count", path="flow_curve.rates.every")
         if fc.method == "transient" and fc.dwell is None:
-            raise CaseError("a transient flow curve needs 'dwell'", path="flow_curve.dwell")
+            raise CaseError(
+                "a transient flow curve needs 'dwell', the time held at each rate",
+                path="flow_curve.dwell",
+                allowed="a time > 0 (several relaxation times τ at the slowest rate)",
+            )
     if case.output.times.list is not None and case.output.times.list[-1] > case.time.t_end:
         raise CaseError(
             "output time after time.t_end",

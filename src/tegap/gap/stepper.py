@@ -128,16 +128,18 @@ def atol_vector(P: GapProblem) -> np.ndarray:
     176 s; with atol·V on v: 743 steps, 45 Jacobians, 0.7 s, the same wall stress to 5e-9 relative and
     an energy residual of 3.6e-8.
 
-    Quasi-static momentum (ρ = 0, v algebraic): v also gets at least the error that the tolerance of ε
-    already allows it, δv = 2L·δσ^e/η with δσ^e = rtol·σ_ref + K·atol (σ_ref: Σ_max under stress
-    control, the modulus K·max k(y) under rate control). Asking v for more than that only forces ε to
-    be more accurate than asked — and more: IDA's error estimate of an algebraic unknown tightened to
-    a thousandth of its amplified scale made the steps collapse (SUNDIALS' IDASetSuppressAlg, which
-    scikit-sundae does not expose, exists for this). Measured: `static-yield.yaml` with solver: gap
+    Stress control with quasi-static momentum (ρ = 0, v algebraic): v also gets at least the error that
+    the tolerance of ε already allows it, δv = 2L·δσ^e/η with δσ^e = rtol·Σ_max + K·atol. Asking v for
+    more made IDA's steps collapse (its error estimate of an algebraic unknown at a thousandth of its
+    amplified scale; SUNDIALS' IDASetSuppressAlg, which scikit-sundae does not expose, exists for
+    this) and made the consistent initial values fail. Measured: `static-yield.yaml` with solver: gap
     (K/η = 100) at rtol 1e-7: 16 779 steps, 30 704 Jacobians, 18 s → 887, 38, 0.25 s; at its own
-    rtol 1e-10: > 5 min → 1.3 s, yield at t = 27.40650748 (uniform core 27.40650744); a narrow band
-    at η = 0.00125 failed at t = 52.65 and now runs (σ = 0.0451253, S3: 0.0451059); the S1 case's
-    σ moved by 7e-10 relative, creep-banding's V by 9e-11.
+    rtol 1e-10: > 5 min → 1.3 s, yield at t = 27.40650748 (uniform core 27.40650744); a stress
+    protocol on the gap that failed at t = 0 (IDACalcIC) for some t_end now runs; creep-banding's V
+    moved by 9e-11. Not under rate control: there v's test is what keeps γ̇ in a band accurate (the
+    wall T_m of the bench transient at rtol 3e-4: probe error 9.9e-5 with it, 4.9e-4 without); a
+    rate-controlled narrow band at η = 0.00125 (K/η = 800) still fails at its rtol 1e-7 / atol 1e-13
+    and runs with atol 1e-11, `gap.theta_mass: lumped` or `time.max_order: 2`.
 
     The energy bookkeeping (one accumulator per term, wall work and heat: `field == "energy"`) is
     left out of the error test (`QUADRATURE_ATOL`), as IDAS leaves out quadratures by default: no
@@ -157,10 +159,9 @@ def atol_vector(P: GapProblem) -> np.ndarray:
         v_ref = 1.0
     is_v = P.layout.field == "v"
     a[is_v] *= v_ref
-    if m.rho == 0 and m.eta > 0:
+    if m.rho == 0 and m.eta > 0 and P.control == "stress":
         k_max = float(np.max(P.sq.K)) if P.sq.K.size else 1.0
-        sigma_ref = mag if P.control == "stress" else P.model.K * k_max
-        implied = 2.0 * P.mesh.L * (tm.rtol * sigma_ref + P.model.K * k_max * tm.atol) / m.eta
+        implied = 2.0 * P.mesh.L * (tm.rtol * mag + P.model.K * k_max * tm.atol) / m.eta
         if np.isfinite(implied) and implied > 0:
             a[is_v] = np.maximum(a[is_v], implied)
     if not P.layout.acc_per_element:
@@ -188,6 +189,7 @@ class Stepper:
             self.band = self.newton.band
             linear = self.newton.ida_options()
         self.quartic = P.model.quartic_K2 is not None
+        self._atol = atol_vector(P)
         self._t_seen = -np.inf
         self.theta_min = {"value": np.inf, "t": None, "index": None}  # over the accepted steps
         self.theta_first_negative: dict | None = None  # the first step with θ beyond round-off < 0
@@ -198,7 +200,7 @@ class Stepper:
         self.ida = IDA(
             R,
             rtol=tm.rtol,
-            atol=atol_vector(P),
+            atol=self._atol,
             **linear,
             algebraic_idx=P.algebraic,
             calc_initcond="yp0",
@@ -268,6 +270,30 @@ class Stepper:
             out["theta_first_negative"] = dict(self.theta_first_negative)
         return out
 
+    def _ic_hint(self) -> str:
+        """What to try when IDA's consistent initial values fail: a v tolerance at round-off."""
+        lay = self.P.layout
+        atol_v = float(np.min(self._atol[lay.field == "v"]))
+        v_ref = float(np.max(np.abs(self._atol[lay.field == "v"]))) / max(self.atol, 1e-300)
+        if atol_v < 1e-12 * max(v_ref, 1e-300):
+            return (
+                f"; v's absolute tolerance atol·V_ref = {atol_v:.2g} is near its round-off: "
+                "a larger time.atol (e.g. 1e-12) may let it start"
+            )
+        return ""
+
+    def _is_banded(self, y: np.ndarray) -> bool:
+        """γ̇ somewhere well above round-off of the drive's rate scale (band events are real then)."""
+        P = self.P
+        m = P.model.material
+        mag = P.drive.magnitude()
+        if P.control == "rate":
+            scale = mag / (2.0 * P.mesh.L)
+        else:
+            scale = mag / m.eta if m.eta > 0 else mag
+        top = float(np.max(np.abs(mean_element_rate(P, y))))
+        return top > 1e-9 * scale
+
     def stats_so_far(self) -> dict:
         """The counters of `summary.json` stats up to now (for a run that stops early):
         steps, residual evaluations, Jacobian evaluations."""
@@ -300,9 +326,13 @@ class Stepper:
         try:
             res = self.ida.init_step(t0, y, yp)
         except (RuntimeError, FloatingPointError) as exc:
-            raise self._fail(f"no consistent initial state ({exc})", t0, y, yp) from exc
+            raise self._fail(
+                f"no consistent initial state ({exc}){self._ic_hint()}", t0, y, yp
+            ) from exc
         if not res.success:
-            raise self._fail(f"no consistent initial state: {res.message}", t0, y, yp)
+            raise self._fail(
+                f"no consistent initial state: {res.message}{self._ic_hint()}", t0, y, yp
+            )
         return res.y.copy(), res.yp.copy()
 
     def _theta_tol(self, th: np.ndarray) -> float:
@@ -382,9 +412,13 @@ class Stepper:
             except FieldError as exc:
                 raise self._fail("non-finite value", t0, y, yp) from exc
             except (RuntimeError, FloatingPointError) as exc:
-                raise self._fail(f"no consistent initial state ({exc})", t0, y, yp) from exc
+                raise self._fail(
+                    f"no consistent initial state ({exc}){self._ic_hint()}", t0, y, yp
+                ) from exc
             if not res.success:
-                raise self._fail(f"no consistent initial state: {res.message}", t0, y, yp)
+                raise self._fail(
+                    f"no consistent initial state: {res.message}{self._ic_hint()}", t0, y, yp
+                )
             y, yp = res.y.copy(), res.yp.copy()
             if (first and k == 0) or (k > 0 and is_out(t0)):
                 self._check_theta(t0, y)
@@ -424,8 +458,11 @@ class Stepper:
                         break
                     which = res.i_events[-1]
                     te = float(res.t)
+                    # a homogeneous flow reversing has γ̇ = 0 everywhere at once: its round-off
+                    # profile is no band (black-box QA: events on a uniform oscillation)
+                    banded = self._is_banded(y)
                     for j, wall in ((0, "lower"), (1, "upper")):
-                        if which[j] != 0:
+                        if which[j] != 0 and banded:
                             kind = "reached" if which[j] > 0 else "left"
                             out.events.append({"event": f"band_{kind}_{wall}_wall", "t": te})
                             log.info("band edge %s the %s wall at t = %.6g", kind, wall, te)

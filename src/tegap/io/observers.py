@@ -194,6 +194,11 @@ class OutputObserver:
             summary["analysis"] = dict(extra.pop("analysis"))
         for k, v in extra.items():
             summary.setdefault(k, v)
+        t_last = summary["final"].get("t")
+        if isinstance(extra.get("static_yield"), Mapping) and t_last is not None:
+            if t_last < self.case.time.t_end:  # a terminal event: `final` is the state there
+                summary["t_reached"] = t_last
+                summary["stopped"] = "static_yield"
         self._write(summary)
         log.info("run finished: %s", self.summary_path)
 

@@ -259,6 +259,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("tegap: interrupted; outputs so far are kept", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # `tegap check case.yaml | head`: the reader left, nothing is wrong
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())  # no second error when Python flushes stdout at exit
+        return 0
     except Exception as exc:  # an internal error: one line, the traceback only on request
         if os.environ.get("TEGAP_DEBUG"):
             traceback.print_exc()

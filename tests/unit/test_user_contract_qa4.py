@@ -255,3 +255,21 @@ def test_a_run_stopped_by_static_yield_says_so(tmp_path):
     s = run_case(case, tmp_path, quiet=True)
     assert s["stopped"] == "static_yield"
     assert s["t_reached"] == s["final"]["t"] == s["static_yield"]["t"] < s["t_end"]
+
+
+def test_check_piped_into_head_is_not_an_internal_error():
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    case = Path(__file__).resolve().parents[2] / "cases" / "gap" / "shear-wave.yaml"
+    p = subprocess.Popen(
+        [sys.executable, "-m", "tegap", "check", str(case)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
+    p.stdout.readline()
+    p.stdout.close()  # the reader leaves, as `| head -1` does
+    err = p.stderr.read().decode()
+    assert p.wait(timeout=60) == 0, err
+    assert "internal error" not in err

@@ -273,3 +273,18 @@ def test_check_piped_into_head_is_not_an_internal_error():
     err = p.stderr.read().decode()
     assert p.wait(timeout=60) == 0, err
     assert "internal error" not in err
+
+
+def test_a_gap_section_without_L_explains_what_drive_value_becomes():
+    from tegap.config import checks
+    from tegap.gap import problem
+
+    assert (checks.UNIFORM_GAP_L, checks.UNIFORM_GAP_ELEMENTS) == (
+        problem.UNIFORM_L,
+        problem.UNIFORM_ELEMENTS,
+    )
+    raw = {**copy.deepcopy(BASE), "solver": "gap", "gap": {"elements": 4}}
+    with pytest.raises(CaseError) as err:
+        case_from_dict(raw)
+    assert err.value.path == "gap.L"
+    assert "wall velocity" in str(err.value) and "allowed" in str(err.value)

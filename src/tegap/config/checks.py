@@ -203,6 +203,26 @@ def fill_time(raw: dict) -> dict:
     return raw
 
 
+def check_raw(raw: dict) -> None:
+    """Rules best said before the schema sees the case (its generic message would mislead)."""
+    gap = raw.get("gap")
+    if isinstance(gap, dict) and "L" not in gap:
+        raise CaseError(
+            "a gap: section needs the gap width L. Without a gap: section a uniform-form case runs "
+            f"on the gap (solver: gap) with L = {UNIFORM_GAP_L:g} and {UNIFORM_GAP_ELEMENTS} elements and "
+            "drive.value is γ̇; with one, drive.value under rate control is the wall velocity "
+            "V = 2γ̇L (MODEL.md §1)",
+            path="gap.L",
+            allowed="a finite number > 0 (e.g. gap.L=0.5 keeps V = γ̇)",
+        )
+
+
+UNIFORM_GAP_L = (
+    1.0  # tegap.gap.problem.UNIFORM_L / UNIFORM_ELEMENTS (the config does not import the gap)
+)
+UNIFORM_GAP_ELEMENTS = 16
+
+
 def _profile_positions(p: s.Profile) -> list[tuple[str, float]]:
     out = []
     for key in ("y0", "y1", "y2"):

@@ -368,6 +368,7 @@ def case_from_dict(
             raise exc.with_file(source or "<case>") from None
     try:
         raw = checks.fill_time(raw)
+        checks.check_raw(raw)
         case = build(Case, raw, "")
         checks.check_case(case)
         case = checks.resolve_defaults(case)

@@ -6,6 +6,7 @@ from __future__ import annotations
 import copy
 import json
 
+import numpy as np
 import pytest
 
 from tegap.config import case_from_dict
@@ -288,3 +289,96 @@ def test_a_gap_section_without_L_explains_what_drive_value_becomes():
         case_from_dict(raw)
     assert err.value.path == "gap.L"
     assert "wall velocity" in str(err.value) and "allowed" in str(err.value)
+
+
+@pytest.mark.parametrize("solver", ["auto", "gap"])
+def test_a_uniform_frozen_density_sets_K_and_lambda_on_both_solvers(tmp_path, solver):
+    """ρ₂ = 0 everywhere, K(ρ₂) = K(1 + 0.5(ρ₂ − 1)) = K/2, λ(0) = 20 from a table: small strain, power
+    n = 1 at γ̇ = 1 has T_m = 1, ε = 1/λ, σ = K(0)/λ(0) + ηγ̇ = 0.5/20 + 0.02 (Eq. (3a), (8)). The uniform
+    core ignored the density (σ = 0.12; QA round 5) while the gap applied it."""
+    raw = {
+        "name": "dens-uniform",
+        "solver": solver,
+        "material": {
+            "K": 1.0,
+            "eta": 0.02,
+            "corotational": False,
+            "relaxation": {"law": "power", "n": 1.0, "lambda": 10.0},
+            "meso": {"r_m": 1.0},
+            "density": {
+                "mode": "frozen",
+                "profile": {"type": "uniform", "value": 0.0},
+                "K": {"law": "linear", "slope": 0.5},
+                "lambda1": {"law": "table", "values": {0.0: 20.0, 1.0: 10.0}},
+            },
+        },
+        "drive": {"control": "rate", "value": 1.0},
+        "initial": {"T_m": 1.0},
+        "time": {"t_end": 20.0, "rtol": 1e-8, "atol": 1e-12},
+        "output": {"times": {"count": 4}, "plots": False, "vtu": False},
+    }
+    s = run_case(case_from_dict(raw), tmp_path, quiet=True)
+    assert s["solver"] == ("uniform" if solver == "auto" else "gap")
+    sigma = s["final"].get("sigma", s["final"].get("wall_stress"))
+    assert sigma == pytest.approx(0.5 / 20.0 + 0.02, rel=1e-7)
+
+
+def test_uniform_density_material_folds_the_laws_in():
+    from tegap.model.material import uniform_density_material
+
+    raw = {**copy.deepcopy(BASE)}
+    raw["material"]["relaxation"] = {"law": "constant", "tau": 2.0}
+    raw["material"]["density"] = {
+        "mode": "frozen",
+        "profile": {"type": "uniform", "value": 2.0},
+        "K": {"law": "exponential", "slope": 0.3},
+        "lambda1": {"law": "linear", "slope": 0.5},
+    }
+    m = uniform_density_material(case_from_dict(raw).material)
+    assert m.density is None
+    assert pytest.approx(1.0 * np.exp(0.3)) == m.K
+    assert m.relaxation.tau == pytest.approx(2.0 / 1.5)  # 1/τ scales with λ(ρ₂)/λ = 1 + 0.5
+
+
+@pytest.mark.parametrize("solver", ["uniform", "gap"])
+def test_critical_start_below_the_flow_threshold_is_the_state_at_rest(tmp_path, solver):
+    """Σ = 9.5 < Kε^c = K/λ = 10 (small strain, 1/τ = 10 T_m): no flowing steady state; the steady state
+    of the drive is rest, ε = Σ/K, γ̇ = 0 (U8). The uniform core started at ε = 0, γ̇ = Σ/η = 950; the
+    gap found a spurious root in θ_reg's range and failed at t = 0 (QA round 5)."""
+    raw = {
+        "name": "crit-rest",
+        "solver": solver,
+        "material": {
+            "K": 100.0,
+            "eta": 0.01,
+            "corotational": False,
+            "relaxation": {"law": "power", "n": 1.0, "lambda": 10.0},
+            "meso": {"r_m": 0.1},
+        },
+        "drive": {"control": "stress", "value": 9.5},
+        "initial": {"critical": True},
+        "time": {"t_end": 10.0, "rtol": 1e-8, "atol": 1e-14},
+        "output": {"times": {"list": [0.0, 10.0]}, "plots": False, "vtu": False},
+    }
+    s = run_case(case_from_dict(raw), tmp_path, quiet=True)
+    assert s["status"] == "ok"
+    import csv
+
+    with open(tmp_path / "history.csv") as fh:
+        first = next(csv.DictReader(fh))
+    assert float(first["eps_e" if solver == "uniform" else "eps_e_mean"]) == pytest.approx(0.095)
+    rate = float(first["gamma_dot" if solver == "uniform" else "apparent_rate"])
+    assert abs(rate) < 1e-9
+
+
+def test_resting_strain_of_the_quartic_energy():
+    from tegap.model.material import MaterialModel
+
+    raw = copy.deepcopy(BASE)
+    raw["material"]["elasticity"] = {"law": "quartic", "K2": 2.0}
+    mm = MaterialModel(case_from_dict(raw).material)
+    e = mm.resting_strain(np.array([0.1, -0.2, 0.27, 0.3]))
+    sig = e[:3] - 2.0 * e[:3] ** 3  # K₁ε − K₂ε³ (Eq. (19)), K₁ = 1
+    np.testing.assert_allclose(sig, [0.1, -0.2, 0.27], rtol=1e-13)
+    assert np.all(np.abs(e[:3]) < np.sqrt(1 / 6))  # inside the yield circle
+    assert np.isnan(e[3])  # above σ_Y = 0.272166: no state at rest holds it

@@ -12,11 +12,14 @@ the constant value): a wall that starts from rest needs a protocol or `initial_v
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
+from tegap.errors import CaseError
 from tegap.gap import density, profiles
 from tegap.gap.problem import GapProblem
-from tegap.model import strain
+from tegap.model import relaxation, strain
 
 
 def _dof_positions(P: GapProblem, basis, owner_inward: bool) -> np.ndarray:
@@ -41,9 +44,13 @@ def _critical(P: GapProblem, y: np.ndarray, gd0: float | None, sigma0: float | N
     f = m.material.meso.f
     sc = _scales_at(P, y)
 
+    # the law without the gap's θ_reg smoothing: below θ ≈ θ_reg it acts like n = 2 and makes a
+    # spurious low-rate flowing branch (Σ = 9.5 < Kε^c = 10 "flowed" at γ̇ ~ 1e-9 with ε ~ 1e16)
+    exact = dataclasses.replace(m.material.relaxation, theta_reg=1e-100)  # derivative finite
+
     def state(gd):
         th = (f * gd) ** 2
-        g, _ = m.inv_tau(th, sc.lam)
+        g, _ = relaxation.rate(th, exact, sc.lam, derivative=False)
         with np.errstate(divide="ignore", invalid="ignore"):
             x = np.where(g > 0, gd / np.where(g > 0, g, 1.0), 0.0)
         if m.corotational:
@@ -57,6 +64,23 @@ def _critical(P: GapProblem, y: np.ndarray, gd0: float | None, sigma0: float | N
     else:
         gd = _stress_rate(P, sc, sigma0, state)
     e, ed, th = state(gd)
+    if sigma0 is not None and sigma0 != 0.0:
+        # no flowing root (Σ below the flow curve's minimum there): the state at rest holding Σ
+        rest = gd == 0.0
+        if np.any(rest):
+            e_rest = m.resting_strain(sigma0, sc.K)
+            e_rest = np.broadcast_to(e_rest, e.shape)
+            if not np.all(np.isfinite(e_rest[rest])):
+                raise CaseError(
+                    f"initial.critical under a stress {sigma0:g}: no flowing steady state, and no "
+                    "state at rest holds it (above the static yield stress, Eq. (18))",
+                    path="initial.critical",
+                    value=True,
+                    has_value=True,
+                    allowed="a drive before t = 0 (drive.initial_value) a steady state exists for",
+                )
+            e = np.where(rest, e_rest, e)
+            ed = np.where(rest, 0.0, ed)
     return e, ed, th, gd
 
 
@@ -64,7 +88,9 @@ def _stress_rate(P, sc, sigma0, state) -> np.ndarray:
     """Largest γ̇ ≥ 0 with Kε^c(γ̇) + ηγ̇ = Σ at every point (grid scan, then bisection)."""
     m = P.model
     top = abs(sigma0) / m.eta if m.eta > 0 else abs(sigma0) / m.K * 1e3
-    grid = np.concatenate([[0.0], np.geomspace(top * 1e-10, top, 400)])
+    # positive rates only: at γ̇ = 0 the state is at rest (any Σ below Kε^c holds), and F's jump there
+    # is no root — without one the point has no flowing branch and stays at rest (γ̇ = 0)
+    grid = np.geomspace(top * 1e-10, top, 400)
 
     def F(gd):
         e, ed, th = state(gd)
@@ -79,7 +105,8 @@ def _stress_rate(P, sc, sigma0, state) -> np.ndarray:
         mid = 0.5 * (lo + hi)
         neg = F(mid) <= 0
         lo, hi = np.where(neg, mid, lo), np.where(neg, hi, mid)
-    return np.sign(sigma0) * 0.5 * (lo + hi)
+    gd = np.where(change.any(axis=0), 0.5 * (lo + hi), 0.0)
+    return np.sign(sigma0) * gd
 
 
 def initial_state(P: GapProblem) -> np.ndarray:

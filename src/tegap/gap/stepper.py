@@ -117,6 +117,14 @@ def _locate(P: GapProblem, y, yp, rtol, atol) -> tuple[float | None, str | None]
     return float(lay.pos[i]), FIELD_NAMES.get(lay.field[i], lay.field[i])
 
 
+def velocity_scale(P: GapProblem) -> float:
+    """V_ref: the drive's largest wall velocity (rate control) or L·Σ_max/η (stress control)."""
+    m = P.model.material
+    mag = P.drive.magnitude()
+    v_ref = mag if P.control == "rate" else (P.mesh.L * mag / m.eta if m.eta > 0 else mag)
+    return v_ref if np.isfinite(v_ref) and v_ref > 0 else 1.0
+
+
 def atol_vector(P: GapProblem) -> np.ndarray:
     """Absolute tolerances per unknown: `time.atol` is in the units of ε (dimensionless) and θ; the
     velocities get `atol`·V_ref, V_ref the drive's largest wall velocity (rate control) or L·Σ_max/η
@@ -151,12 +159,7 @@ def atol_vector(P: GapProblem) -> np.ndarray:
     a = np.full(P.layout.n, tm.atol)
     m = P.model.material
     mag = P.drive.magnitude()
-    if P.control == "rate":
-        v_ref = mag
-    else:
-        v_ref = P.mesh.L * mag / m.eta if m.eta > 0 else mag
-    if not np.isfinite(v_ref) or v_ref <= 0:
-        v_ref = 1.0
+    v_ref = velocity_scale(P)
     is_v = P.layout.field == "v"
     a[is_v] *= v_ref
     if m.rho == 0 and m.eta > 0 and P.control == "stress":
@@ -274,8 +277,7 @@ class Stepper:
         """What to try when IDA's consistent initial values fail: a v tolerance at round-off."""
         lay = self.P.layout
         atol_v = float(np.min(self._atol[lay.field == "v"]))
-        v_ref = float(np.max(np.abs(self._atol[lay.field == "v"]))) / max(self.atol, 1e-300)
-        if atol_v < 1e-12 * max(v_ref, 1e-300):
+        if atol_v < 1e-13 * velocity_scale(self.P):
             return (
                 f"; v's absolute tolerance atol·V_ref = {atol_v:.2g} is near its round-off: "
                 "a larger time.atol (e.g. 1e-12) may let it start"

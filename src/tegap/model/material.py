@@ -72,6 +72,30 @@ class MaterialModel:
         K = K0 + 0.0 * np.asarray(theta, dtype=float)
         return K, np.zeros_like(K)
 
+    def resting_strain(self, sigma: ArrayLike, K_scale: ArrayLike = 1.0) -> np.ndarray:
+        """ε with σ^e(ε, ε_d = 0; T_m = 0) = Σ: the state at rest that holds a stress Σ (γ̇ = 0, T_m = 0,
+        τ = ∞). Linear/aging: Σ/K(0); quartic Eq. (19): the root of K₁ε − K₂ε³ = Σ inside the yield
+        circle (Newton from Σ/K₁, monotone: the function is increasing and concave there); NaN where
+        |Σ| exceeds the static yield stress (no state at rest holds it)."""
+        sig = np.asarray(sigma, dtype=float)
+        K1, _ = self.modulus(0.0, K_scale)
+        K1 = np.asarray(K1, dtype=float)
+        e = sig / K1
+        K2 = self.quartic_K2
+        if K2 is None:
+            return e
+        a = np.abs(sig)
+        r_y = np.sqrt(K1 / (3.0 * K2))
+        sig_y = K1 * r_y - K2 * r_y**3
+        x = a / K1
+        for _ in range(100):
+            f = K1 * x - K2 * x**3 - a
+            step = f / np.maximum(K1 - 3.0 * K2 * x**2, 1e-12 * K1)
+            x = np.minimum(x - step, r_y)
+            if np.all(np.abs(step) <= 1e-15 * np.maximum(x, 1e-300)):
+                break
+        return np.where(a <= sig_y, np.sign(sig) * x, np.nan)
+
     def stress(
         self,
         eps: ArrayLike,
@@ -174,3 +198,34 @@ def density_scale(law, rho2: ArrayLike, base: float) -> np.ndarray:
     xs = np.array([a for a, _ in law.table])
     ys = np.array([b for _, b in law.table])
     return np.interp(rho2, xs, ys) / base
+
+
+def uniform_density_material(material):
+    """The material at a uniform frozen structure density, with K(ρ₂) and λ(ρ₂) folded in.
+
+    The gap solver evaluates K(ρ₂)/K and λ(ρ₂)/λ at its points (MODEL.md §2.6); a uniform case has one
+    ρ₂ everywhere, so the ODE core takes K·k(ρ₂) and the rate prefactor (λ, λ₁ or 1/τ₀) times l(ρ₂),
+    and no density. K₂ of the quartic energy does not depend on ρ₂ (`tegap.gap.density`). Returns the
+    material unchanged without a density section; a non-uniform or mobile density is not uniform and
+    raises ValueError (the caller's solver choice excludes it)."""
+    import dataclasses
+
+    d = material.density
+    if d is None:
+        return material
+    if d.mode != "frozen" or d.profile.type != "uniform":
+        raise ValueError("only a uniform frozen density has a uniform-core equivalent")
+    rho2 = float(d.profile.value)
+    relax = material.relaxation
+    k = float(density_scale(d.K, rho2, material.K))
+    lam = float(density_scale(d.lambda1, rho2, relaxation.prefactor(relax)))
+    field = {
+        "constant": "tau",
+        "power": "lambda_",
+        "hybrid": "lambda1",
+        "herschel_bulkley": "lambda1",
+    }
+    name = field[relax.law]
+    value = getattr(relax, name)
+    new_relax = dataclasses.replace(relax, **{name: value / lam if name == "tau" else value * lam})
+    return dataclasses.replace(material, K=material.K * k, relaxation=new_relax, density=None)

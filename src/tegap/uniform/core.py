@@ -18,7 +18,7 @@ import numpy as np
 from tegap.drive import DriveSignal, output_times, segments
 from tegap.errors import RunFailure
 from tegap.model import elasticity
-from tegap.model.material import MaterialModel
+from tegap.model.material import MaterialModel, uniform_density_material
 from tegap.results import UNIFORM_COLUMNS, UNIFORM_EXTRA, Final, Frame, RunMeta
 from tegap.sundials_output import captured
 from tegap.uniform.integrate import Stats, integrate_leg
@@ -79,7 +79,7 @@ def frame_scalars(system: UniformSystem, t: float, y: np.ndarray, budget: Budget
 
 
 def make_system(case, drive: DriveSignal) -> UniformSystem:
-    mm = MaterialModel(case.material)
+    mm = MaterialModel(uniform_density_material(case.material))
     return UniformSystem(mm, drive, case.drive.control == "stress", E_scale=mm.K)
 
 

@@ -23,7 +23,7 @@ import numpy as np
 
 from tegap.drive import DriveSignal
 from tegap.model import elasticity
-from tegap.model.material import MaterialModel
+from tegap.model.material import MaterialModel, uniform_density_material
 from tegap.results import Final, Frame, RunMeta
 from tegap.sundials_output import captured
 from tegap.uniform.integrate import Stats, integrate_leg
@@ -107,7 +107,7 @@ def _steady_balance(system: UniformSystem, gd: float, y: np.ndarray) -> float:
 def flow_curve(case, observer) -> Final:
     """Run the flow-curve mode of a case; see the module docstring."""
     wall0 = _time.perf_counter()
-    mm = MaterialModel(case.material)
+    mm = MaterialModel(uniform_density_material(case.material))
     rates = rates_of(case)
     columns = COLUMNS + (("yield_margin",) if mm.quartic_K2 is not None else ())
     observer.start(RunMeta(case, "flow_curve", columns))

@@ -15,6 +15,7 @@ import math
 import numpy as np
 from scipy.optimize import brentq
 
+from tegap.errors import CaseError
 from tegap.model import strain as strain_law
 from tegap.model.material import MaterialModel
 
@@ -102,6 +103,21 @@ def steady_state(system, gamma_dot: float, iters: int = 6) -> tuple[np.ndarray, 
     return y, r
 
 
+def _at_rest(mm: MaterialModel, sigma: float) -> float:
+    """ε of the state at rest under Σ (no flowing steady state: Σ below the flow curve's minimum)."""
+    e = float(mm.resting_strain(sigma))
+    if not math.isfinite(e):
+        raise CaseError(
+            f"initial.critical under a stress {sigma:g}: no flowing steady state, and no state at "
+            "rest holds it (above the static yield stress of the quartic energy, Eq. (18))",
+            path="initial.critical",
+            value=True,
+            has_value=True,
+            allowed="a drive before t = 0 (drive.initial_value) a steady state exists for",
+        )
+    return e
+
+
 def initial_state(case, system) -> np.ndarray:
     """y(0): `initial.critical` → the steady state of the drive before t = 0 (Eq. (5), θ = f²γ̇²);
     otherwise the given ε, ε_d, T_m. Stress control: γ̇ is set by the caller from Σ(0⁺)."""
@@ -111,6 +127,8 @@ def initial_state(case, system) -> np.ndarray:
         before = float(system.drive.before)
         gd = critical_rate(mm, before) if system.lay.stress else before
         e, ed, th, comp = critical_strains(mm, gd)
+        if system.lay.stress and gd == 0.0 and before != 0.0:
+            e, ed, th, comp = _at_rest(mm, before), 0.0, 0.0, None
     else:
         e, ed, tm = _num(ini.eps_e), _num(ini.eps_d), _num(ini.T_m)
         th = tm * tm

@@ -382,3 +382,26 @@ def test_resting_strain_of_the_quartic_energy():
     np.testing.assert_allclose(sig, [0.1, -0.2, 0.27], rtol=1e-13)
     assert np.all(np.abs(e[:3]) < np.sqrt(1 / 6))  # inside the yield circle
     assert np.isnan(e[3])  # above σ_Y = 0.272166: no state at rest holds it
+
+
+def test_sundials_c_warnings_do_not_reach_stdout(tmp_path):
+    """SUNDIALS' C logger wrote '[WARNING] ... idaLsPerf ...' with C stdio to descriptor 1, past
+    --quiet (4 lines on this case; QA round 5): `captured` takes the descriptor for the block."""
+    raw = {
+        "name": "c-warnings",
+        "solver": "gap",
+        "material": {
+            "K": 1.0,
+            "eta": 0.01,
+            "corotational": False,
+            "relaxation": {"law": "power", "n": 0.5, "lambda": 1.0},
+            "meso": {"r_m": 1.0},
+        },
+        "drive": {"control": "stress", "value": 0.05},
+        "initial": {"eps_e": 0.05, "T_m": 1e-10},
+        "time": {"t_end": 10.0, "rtol": 1e-9, "atol": 1e-14},
+        "output": {"times": {"log": {"from": 1e-2, "count": 40}}, "plots": False, "vtu": False},
+    }
+    r = _tegap("run", str(_case(tmp_path, raw)), "--out", str(tmp_path / "out"), "--quiet")
+    assert r.returncode == 0, r.stderr
+    assert r.stdout == "" and "WARNING" not in r.stderr

@@ -29,6 +29,18 @@ log = logging.getLogger(__name__)
 
 # Columns of sweep.csv that would differ between identical runs: never written.
 _NONDETERMINISTIC = ("stats.wall_time_s",)
+# summary.json sections whose numbers become sweep.csv columns (theta_min: the lowest θ of all steps,
+# with when and where; theta_first_negative on a failed point; beyond_yield of a quartic flow curve)
+RESULT_SECTIONS = (
+    "final",
+    "analysis",
+    "energy",
+    "stats",
+    "theta_min",
+    "theta_first_negative",
+    "static_yield",
+    "beyond_yield",
+)
 
 
 @dataclass(frozen=True)
@@ -171,7 +183,7 @@ def _finished(point: SweepPoint, out_dir: Path) -> dict | None:
 
 
 def flatten(summary: dict) -> dict[str, Any]:
-    """The scalar results of a summary as 'section.key' columns (final, analysis, energy, stats)."""
+    """The scalar results of a summary as 'section.key' columns (RESULT_SECTIONS)."""
     out: dict[str, Any] = {}
 
     def walk(prefix: str, node: Any) -> None:
@@ -181,7 +193,7 @@ def flatten(summary: dict) -> dict[str, Any]:
         elif isinstance(node, (int, float)) and not isinstance(node, bool):
             out[prefix] = node
 
-    for section in ("final", "analysis", "energy", "stats"):
+    for section in RESULT_SECTIONS:
         walk(section, summary.get(section, {}))
     for key in _NONDETERMINISTIC:
         out.pop(key, None)
@@ -223,7 +235,7 @@ def write_sweep_csv(path: Path, rows: Sequence[dict]) -> None:
 
 
 def _is_result(col: str) -> bool:
-    return col.split(".", 1)[0] in ("final", "analysis", "energy", "stats")
+    return col.split(".", 1)[0] in RESULT_SECTIONS
 
 
 class _Bar:

@@ -405,3 +405,50 @@ def test_sundials_c_warnings_do_not_reach_stdout(tmp_path):
     r = _tegap("run", str(_case(tmp_path, raw)), "--out", str(tmp_path / "out"), "--quiet")
     assert r.returncode == 0, r.stderr
     assert r.stdout == "" and "WARNING" not in r.stderr
+
+
+def _osc_gap(**analysis):
+    raw = copy.deepcopy(GAP)  # L = 100
+    raw["drive"] = {"control": "rate", "oscillation": {"amplitude": 0.1, "omega": 1.0}}
+    raw["time"] = {"t_end": 20.0}
+    raw["analysis"] = analysis
+    return raw
+
+
+@pytest.mark.parametrize(
+    ("raw", "path"),
+    [
+        (_osc_gap(wave={"window": [50.0, 160.0]}), "analysis.wave.window"),
+        (_osc_gap(wave={"window": [20.0, 10.0]}), "analysis.wave.window"),
+        (_osc_gap(wave={"window": [-10.0, 10.0]}), "analysis.wave.window"),
+        ({**_osc_gap(moduli={}), "time": {"t_end": 3.0}}, "time.t_end"),  # 2π/ω = 6.28
+        (
+            {**copy.deepcopy(GAP), "analysis": {"decay_length": {"interface": 150.0}}},
+            "analysis.decay_length.interface",
+        ),
+        (
+            {
+                **copy.deepcopy(GAP),
+                "gap": {
+                    "L": 100.0,
+                    "elements": 200,
+                    "refine": [{"y": 20.0, "width": 5.0, "factor": 1000000}],
+                },
+            },
+            "gap.refine[0].factor",
+        ),
+    ],
+)
+def test_analysis_and_mesh_inputs_that_only_failed_at_run_time(raw, path):
+    """QA round 5: each of these passed `tegap check`, then ran with an analysis error in summary.json
+    (or, for the refinement to ~5e6 elements, was killed by the kernel at 24 GB with nothing written)."""
+    with pytest.raises(CaseError) as err:
+        case_from_dict(raw)
+    assert err.value.path == path and "allowed" in str(err.value)
+
+
+def test_sweep_csv_has_theta_min_columns(tmp_path):
+    from tegap.sweep import flatten
+
+    row = flatten({"final": {"t": 1.0}, "theta_min": {"value": -1e-9, "t": 2.0, "y": 3.0}})
+    assert row["theta_min.value"] == -1e-9 and row["theta_min.y"] == 3.0

@@ -340,6 +340,7 @@ def check_case(case: s.Case) -> None:
                         allowed=f"0 ≤ y ≤ L = {L:g}",
                     )
     if gap is not None:
+        estimate = float(gap.elements)
         for i, r in enumerate(gap.refine):
             if not 0 <= r.y <= gap.L:
                 raise CaseError(
@@ -348,6 +349,17 @@ def check_case(case: s.Case) -> None:
                     value=r.y,
                     has_value=True,
                     allowed=f"0 ≤ y ≤ {gap.L:g}",
+                )
+            # each window splits the elements it covers (about elements·width/L, compounding)
+            estimate *= 1.0 + (r.factor - 1) * min(r.width, gap.L) / gap.L
+            if estimate > s.MAX_ELEMENTS:
+                raise CaseError(
+                    f"with this refinement the mesh has about {estimate:.3g} elements (a run of "
+                    "that size needs tens of GB)",
+                    path=f"gap.refine[{i}].factor",
+                    value=r.factor,
+                    has_value=True,
+                    allowed=f"elements after refinement ≤ {s.MAX_ELEMENTS:.0e}",
                 )
     if m.density is not None and m.density.mode == "mobile" and gap is None:
         raise CaseError("a mobile density needs a gap: section", path="material.density.mode")
@@ -420,8 +432,40 @@ def _check_analysis_needs(case: s.Case) -> None:
                 path=f"analysis.{name}",
                 allowed="drive.oscillation: {amplitude, omega, ...}, or no " + f"analysis.{name}",
             )
+    osc = case.drive.oscillation
+    if osc is not None and (an.wave is not None or an.moduli is not None):
+        period = 2.0 * math.pi / osc.omega
+        if case.time.t_end < period:
+            raise CaseError(
+                f"the run (t_end = {case.time.t_end:g}) is shorter than one period 2π/ω = "
+                f"{period:g} of the drive: no response at ω to measure",
+                path="time.t_end",
+                value=case.time.t_end,
+                has_value=True,
+                allowed=f"≥ {period:g} (the analysis uses the last periods of the run)",
+            )
+    if an.wave is not None and an.wave.window is not None and case.gap is not None:
+        a, b = an.wave.window
+        if not 0.0 <= a < b <= case.gap.L:
+            raise CaseError(
+                "the wave fit window must lie in the gap, start before it ends",
+                path="analysis.wave.window",
+                value=list(an.wave.window),
+                has_value=True,
+                allowed=f"[start, end] with 0 ≤ start < end ≤ L = {case.gap.L:g}",
+            )
     dl = an.decay_length
-    if dl is None or dl.window is None or case.gap is None:
+    if dl is None or case.gap is None:
+        return
+    if dl.interface is not None and not 0.0 < dl.interface < case.gap.L:
+        raise CaseError(
+            "the interface must lie inside the gap",
+            path="analysis.decay_length.interface",
+            value=dl.interface,
+            has_value=True,
+            allowed=f"0 < interface < L = {case.gap.L:g}",
+        )
+    if dl.window is None:
         return
     y_i = dl.interface
     if y_i is None and case.material.density is not None:

@@ -37,6 +37,10 @@ def field_(
 
 
 # --------------------------------------------------------------------------------------- material
+
+MAX_ELEMENTS = 10_000_000  # gap.elements, and the mesh after gap.refine (tegap.config.checks)
+
+
 @dataclass(frozen=True)
 class Relaxation:
     """Relaxation rate 1/τ(T_m), Eq. (9a), (11) (MODEL.md §2.5).
@@ -181,7 +185,7 @@ class Refine:
 @dataclass(frozen=True)
 class Gap:
     L: float = field_(gt=0, doc="gap width")
-    elements: int = field_(200, ge=1, le=10_000_000)
+    elements: int = field_(200, ge=1, le=MAX_ELEMENTS)
     order: int = field_(1, ge=1, le=2)
     refine: tuple[Refine, ...] = ()
     grading: float = field_(1.0, gt=0, doc="geometric ratio last/first element (1 = uniform)")

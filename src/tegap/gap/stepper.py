@@ -325,8 +325,14 @@ class Stepper:
         yp = yp.copy()
         yp[alg] = (ahead.y[alg] - y[alg]) / dt
         log.info("first step at t = %g retried with the algebraic unknowns' rates", t0)
+        return self._consistent(t0, y, yp)
+
+    def _consistent(self, t0: float, y: np.ndarray, yp: np.ndarray) -> tuple:
+        """IDA's consistent initial values at t0 (a located RunFailure when there are none)."""
         try:
             res = self.ida.init_step(t0, y, yp)
+        except FieldError as exc:
+            raise self._fail("non-finite value", t0, y, yp) from exc
         except (RuntimeError, FloatingPointError) as exc:
             raise self._fail(
                 f"no consistent initial state ({exc}){self._ic_hint()}", t0, y, yp
@@ -409,19 +415,7 @@ class Stepper:
                 jump = self.R.energies(y)["E"] - self.R.energies(y_old)["E"]
                 y[gl["work"]] += jump  # impulsive work of a velocity jump (ρ > 0, rate control)
                 y[gl["work_abs"]] += abs(jump)
-            try:
-                res = self.ida.init_step(t0, y, yp)
-            except FieldError as exc:
-                raise self._fail("non-finite value", t0, y, yp) from exc
-            except (RuntimeError, FloatingPointError) as exc:
-                raise self._fail(
-                    f"no consistent initial state ({exc}){self._ic_hint()}", t0, y, yp
-                ) from exc
-            if not res.success:
-                raise self._fail(
-                    f"no consistent initial state: {res.message}{self._ic_hint()}", t0, y, yp
-                )
-            y, yp = res.y.copy(), res.yp.copy()
+            y, yp = self._consistent(t0, y, yp)
             if (first and k == 0) or (k > 0 and is_out(t0)):
                 self._check_theta(t0, y)
                 emit(t0, y, yp)

@@ -231,5 +231,5 @@ def _gap_restart_kwargs(case: Case, out: Path, resume: bool) -> dict:
                 "version); run without --resume or use another --out",
                 file=str(path),
             )
-        kwargs["restart"] = (ck.t, ck.y, ck.yp)
+        kwargs["restart"] = (ck.t, ck.y, ck.yp, (ck.meta or {}).get("so_far", {}))
     return kwargs

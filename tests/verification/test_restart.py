@@ -129,6 +129,12 @@ def test_interrupted_run_resumes_to_same_state(tmp_path, reference, sig):
         b = np.array([float(r[col]) for r in ref_rows])
         np.testing.assert_allclose(a, b, rtol=100 * RTOL, atol=100 * RTOL * np.max(np.abs(b)))
     assert summary["final"]["wall_stress"] == pytest.approx(ref["final"]["wall_stress"], rel=1e-5)
+    # the counts and θ's lowest value cover the whole run, not the resumed part only (QA round 5: a
+    # resumed P2 run reported 331 of 2350 steps and θ_min of its second half)
+    assert summary["stats"]["steps"] >= 0.9 * ref["stats"]["steps"]
+    assert summary["theta_min"]["value"] == pytest.approx(
+        ref["theta_min"]["value"], rel=1e-3, abs=1e-12
+    )
     pvd = ET.fromstring((out / "profiles.pvd").read_text())
     assert len(list(pvd.iter("DataSet"))) == 41
 

@@ -44,12 +44,27 @@ def _legs(case, P: GapProblem, t_start: float | None):
     return t_out, kept
 
 
+def _so_far(prior: dict, counts: dict, theta_min: dict) -> dict:
+    """This run's counters and θ's lowest value, plus those of the run before a restart (the
+    `so_far` entry of its checkpoint): a resumed run's summary covers the whole run."""
+    out = {}
+    for key in ("steps", "rhs_evals", "jac_evals"):
+        a, b = prior.get(key), counts.get(key)
+        out[key] = b if a is None else (a if b is None else a + b)
+    before = prior.get("theta_min") or {}
+    pick = theta_min
+    if before and (not theta_min or before["value"] < theta_min["value"]):
+        pick = before
+    out["theta_min"] = dict(pick) if pick else {}
+    return out
+
+
 def run_problem(
     P: GapProblem,
     observer: Observer,
     *,
     checkpoint: Checkpoint | None = None,
-    restart: tuple[float, np.ndarray, np.ndarray] | None = None,
+    restart: tuple | None = None,
     analytic_jacobian: bool = True,
 ) -> tuple[Final, Outcome]:
     """Integrate a built problem; returns the Final and the stepper outcome (final y, ẏ).
@@ -58,6 +73,8 @@ def run_problem(
     R = Residual(P)
     observer.start(RunMeta(case=case, solver="gap", columns=columns_for(P)))
     t_start = None if restart is None else float(restart[0])
+    # counters and θ's lowest value of the run before the restart (the checkpoint's "so_far")
+    prior = dict(restart[3]) if restart is not None and len(restart) > 3 and restart[3] else {}
     t_out, legs = _legs(case, P, t_start)
     if restart is None:
         y0 = initial_state(P)
@@ -80,7 +97,8 @@ def run_problem(
             frame.scalars["band_width"],
         )
         if checkpoint is not None:
-            checkpoint(float(t), y.copy(), yp.copy(), {"layout": signature})
+            so_far = _so_far(prior, stepper.stats_so_far(), stepper.theta_min_report())
+            checkpoint(float(t), y.copy(), yp.copy(), {"layout": signature, "so_far": so_far})
 
     signature = layout_signature(P) if checkpoint is not None else None
     stepper = Stepper(P, R, analytic_jacobian=analytic_jacobian)
@@ -98,17 +116,22 @@ def run_problem(
         "wall_velocity": V,
         "apparent_rate": V / P.L,
     }
+    total = _so_far(
+        prior,
+        {"steps": out.steps, "rhs_evals": out.nfev, "jac_evals": out.njev},
+        stepper.theta_min_report(),
+    )
     stats = {
-        "steps": out.steps,
-        "rhs_evals": out.nfev,
-        "jac_evals": out.njev,
+        "steps": total["steps"],
+        "rhs_evals": total["rhs_evals"],
+        "jac_evals": total["jac_evals"],
         **out.newton,
         "wall_time_s": out.wall_time,
     }
     extra = {
         "events": out.events,
         "static_yield": out.static_yield,
-        "theta_min": stepper.theta_min_report(),
+        "theta_min": total["theta_min"],
         "mesh": {
             "elements": P.mesh.n_elements,
             "order": P.order,
@@ -126,13 +149,15 @@ def solve(
     observer: Observer,
     *,
     checkpoint: Checkpoint | None = None,
-    restart: tuple[float, np.ndarray, np.ndarray] | None = None,
+    restart: tuple | None = None,
     sources: Sources | None = None,
 ) -> Final:
     """Run one case on the FE gap solver (see module docstring).
 
-    `checkpoint(t, y, ẏ, meta)` is called at every output time (meta: the layout signature); `restart=(t, y, ẏ)` continues from such a
-    state (frames after t only). `sources` is the manufactured-solution hook (tests).
+    `checkpoint(t, y, ẏ, meta)` is called at every output time (meta: the layout signature and
+    `so_far`, the counters and θ's lowest value up to t); `restart=(t, y, ẏ[, so_far])` continues
+    from such a state (frames after t only; the summary's counts then cover the whole run).
+    `sources` is the manufactured-solution hook (tests).
     """
     P = build_problem(case, sources=sources)
     final, _ = run_problem(P, observer, checkpoint=checkpoint, restart=restart)

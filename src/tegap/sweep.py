@@ -21,6 +21,7 @@ from typing import Any
 
 import yaml
 
+from tegap import interrupt
 from tegap.config import Case, case_from_dict, dump_case
 from tegap.config.load import apply_override
 from tegap.errors import CaseError
@@ -149,15 +150,17 @@ def _label(pt: SweepPoint) -> str:
     return ", ".join(f"{k}={v}" for k, v in pt.values)
 
 
-def run_point(point: SweepPoint, out_dir: str, plots: bool = True) -> dict:
+def run_point(point: SweepPoint, out_dir: str, plots: bool = True, resume: bool = False) -> dict:
     """Run one point into `out_dir/point_NNN` (a top-level function so workers can unpickle it).
+    With `resume`, a point that left a checkpoint (interrupted) continues from it, as `run --resume`.
     Never raises: a failure comes back as {"status": "failed", "reason": ...}."""
     from tegap.errors import RunFailure
     from tegap.run import run_case
 
     folder = Path(out_dir) / point.folder
+    again = resume and (folder / "checkpoint.npz").exists()
     try:
-        return run_case(point.case(), folder, quiet=True, plots=plots)
+        return run_case(point.case(), folder, quiet=True, plots=plots, resume=again)
     except RunFailure as exc:
         summary = _read_summary(folder) or {}
         summary.setdefault("status", "failed")
@@ -347,14 +350,18 @@ def run_sweep(
     out.mkdir(
         parents=True, exist_ok=True
     )  # after the executor: a scheduler not reached leaves nothing
+    stopped = False
     try:
         if submit is None:
             for pt in todo:
-                rows[pt.index] = _row(pt, run_point(pt, str(out), plots))
+                rows[pt.index] = _row(pt, run_point(pt, str(out), plots, resume))
                 write_sweep_csv(out / "sweep.csv", list(rows.values()))
                 bar.tick(_label(pt))
+                if interrupt.requested():  # Ctrl-C / SIGTERM: no further point is started
+                    stopped = True
+                    break
         else:
-            futures = {submit(run_point, pt, str(out), plots): pt for pt in todo}
+            futures = {submit(run_point, pt, str(out), plots, resume): pt for pt in todo}
             for fut in _as_completed(futures, kind):
                 pt = futures[fut]
                 try:
@@ -364,8 +371,17 @@ def run_sweep(
                 rows[pt.index] = _row(pt, summary)
                 write_sweep_csv(out / "sweep.csv", list(rows.values()))
                 bar.tick(_label(pt))
+                if interrupt.requested() and not stopped:
+                    stopped = True
+                    for other in futures:  # the running points stop at their checkpoints
+                        other.cancel()
     finally:
         close()
+    if stopped:
+        log.warning(
+            "sweep interrupted: %d of %d points done; resume with --resume", len(rows), len(points)
+        )
+        raise interrupt.Interrupted()
     if rows:
         write_sweep_csv(out / "sweep.csv", list(rows.values()))
     if plots and rows:

@@ -452,3 +452,26 @@ def test_sweep_csv_has_theta_min_columns(tmp_path):
 
     row = flatten({"final": {"t": 1.0}, "theta_min": {"value": -1e-9, "t": 2.0, "y": 3.0}})
     assert row["theta_min.value"] == -1e-9 and row["theta_min.y"] == 3.0
+
+
+def test_an_interrupted_sweep_starts_no_further_point(tmp_path, monkeypatch):
+    """QA round 6: after Ctrl-C the serial loop still started every remaining point (each recorded as
+    'interrupted at t = 0') and the sweep exited 3. Now it stops after the running point, keeps
+    sweep.csv, and raises Interrupted (exit 130); --resume runs the rest."""
+    from tegap import interrupt
+    from tegap.sweep import run_sweep, sweep_points
+
+    raw = {**copy.deepcopy(BASE), "time": {"t_end": 1.0}, "output": {"plots": False}}
+    raw["sweep"] = {"drive.value": [0.5, 1.0, 2.0]}
+    case = case_from_dict(raw)
+    monkeypatch.setattr(interrupt, "requested", lambda: True)  # the signal came during point 0
+    with pytest.raises(interrupt.Interrupted):
+        run_sweep(sweep_points(case, raw), tmp_path, workers=1, plots=False)
+    import csv
+
+    with open(tmp_path / "sweep.csv") as fh:
+        assert len(list(csv.DictReader(fh))) == 1
+    assert not (tmp_path / "point_001").exists()
+    monkeypatch.setattr(interrupt, "requested", lambda: False)
+    res = run_sweep(sweep_points(case, raw), tmp_path, workers=1, plots=False, resume=True)
+    assert [r["status"] for r in res.rows] == ["ok", "ok", "ok"]

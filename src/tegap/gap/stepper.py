@@ -274,15 +274,17 @@ class Stepper:
         return out
 
     def _ic_hint(self) -> str:
-        """What to try when IDA's consistent initial values fail: a v tolerance at round-off."""
+        """What to try when IDA's consistent initial values fail (line search, or a v tolerance near
+        round-off: measured, a rate oscillation at atol 1e-14 and a stopped gap relaxing from an uneven
+        pre-strain at atol 1e-13 both started at atol 1e-12)."""
         lay = self.P.layout
         atol_v = float(np.min(self._atol[lay.field == "v"]))
-        if atol_v < 1e-13 * velocity_scale(self.P):
-            return (
-                f"; v's absolute tolerance atol·V_ref = {atol_v:.2g} is near its round-off: "
-                "a larger time.atol (e.g. 1e-12) may let it start"
-            )
-        return ""
+        near = atol_v < 1e-13 * velocity_scale(self.P)
+        return (
+            f"; v's absolute tolerance is {atol_v:.2g}"
+            + (" (near its round-off)" if near else "")
+            + ": a larger time.atol (e.g. 1e-12) or rtol may let it start"
+        )
 
     def _is_banded(self, y: np.ndarray) -> bool:
         """γ̇ somewhere well above round-off of the drive's rate scale (band events are real then)."""

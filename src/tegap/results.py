@@ -27,6 +27,19 @@ GAP_COLUMNS = (
     "band_width",
     "energy_residual",
 )
+# summary.json sections whose numbers become sweep.csv columns `section.key` (theta_min: the lowest θ
+# of all steps, with when and where; theta_first_negative on a failed point; beyond_yield of a quartic
+# flow curve). Every other column of sweep.csv but index/folder/status/reason is a swept key path.
+SWEEP_RESULT_SECTIONS = (
+    "final",
+    "analysis",
+    "energy",
+    "stats",
+    "theta_min",
+    "theta_first_negative",
+    "static_yield",
+    "beyond_yield",
+)
 # VTU field names (INTERFACE.md): each is point data (vertices) and cell data (element means).
 VTU_FIELDS = (
     "v",

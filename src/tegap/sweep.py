@@ -25,23 +25,13 @@ from tegap import interrupt
 from tegap.config import Case, case_from_dict, dump_case
 from tegap.config.load import apply_override
 from tegap.errors import CaseError
+from tegap.results import SWEEP_RESULT_SECTIONS
 
 log = logging.getLogger(__name__)
 
 # Columns of sweep.csv that would differ between identical runs: never written.
 _NONDETERMINISTIC = ("stats.wall_time_s",)
-# summary.json sections whose numbers become sweep.csv columns (theta_min: the lowest θ of all steps,
-# with when and where; theta_first_negative on a failed point; beyond_yield of a quartic flow curve)
-RESULT_SECTIONS = (
-    "final",
-    "analysis",
-    "energy",
-    "stats",
-    "theta_min",
-    "theta_first_negative",
-    "static_yield",
-    "beyond_yield",
-)
+RESULT_SECTIONS = SWEEP_RESULT_SECTIONS
 
 
 @dataclass(frozen=True)

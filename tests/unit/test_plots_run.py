@@ -238,3 +238,50 @@ def test_failed_short_run_still_plots(tmp_path):
 def test_nothing_to_plot(tmp_path):
     assert plot_run(tmp_path) == []
     assert not (tmp_path / "figures").exists()
+
+
+def _band_point(d, eta):
+    """A finished point folder of a hybrid rate-controlled gap sweep (case.yaml + history.csv)."""
+    import yaml
+
+    d.mkdir(parents=True)
+    case = {
+        "name": d.name,
+        "material": {
+            "K": 1.0,
+            "eta": eta,
+            "relaxation": {"law": "hybrid", "lambda1": 10.0, "T0": 0.05},
+            "meso": {"r_m": 1.0, "D": 1.0, "f": 1.0},
+        },
+        "gap": {"L": 100.0, "elements": 50},
+        "drive": {"control": "rate", "value": 10.0},
+        "analysis": {"band_width": {"threshold": 0.5}},
+    }
+    (d / "case.yaml").write_text(yaml.safe_dump(case))
+    (d / "history.csv").write_text("t,wall_stress\n0,0\n1,0.1\n")
+
+
+@pytest.mark.parametrize(("etas", "drawn"), [((0.02, 0.02), True), ((0.01, 0.02), False)])
+def test_fig7_sweep_only_when_its_reference_is_shared(tmp_path, etas, drawn):
+    """sweep_fig7's S1 reference lines are computed from one point's L, K, η, λ₁, T₀, f: with η
+    swept they would be drawn for the first η beside points of another (QA 6)."""
+    from tegap.plots.paper import sweep_band
+
+    rows = []
+    for i, (V, eta) in enumerate(zip((10.0, 20.0), etas)):
+        _band_point(tmp_path / f"point_{i:03d}", eta)
+        rows.append(
+            {
+                "folder": f"point_{i:03d}",
+                "status": "ok",
+                "drive.value": str(V),
+                "material.eta": str(eta),
+                "analysis.band_width.d": str(V / 4),
+                "analysis.band_width.gamma_dot_max": "1.0",
+                "analysis.band_width.sigma": "0.12",
+            }
+        )
+    files = sweep_band(tmp_path, ["drive.value", "material.eta"], rows)
+    assert [f.name for f in files] == (["sweep_fig7.png"] if drawn else [])
+    if drawn:
+        assert_png(files[0])

@@ -96,3 +96,32 @@ def test_resume_computes_only_missing_points(tmp_path):
             assert now == stamps[p.folder], f"{p.folder} was recomputed"
     assert (tmp_path / "point_003" / "summary.json").exists()
     assert (tmp_path / "sweep.csv").read_text() == before
+
+
+def test_swept_parameters_read_back_from_a_real_sweep_csv(tmp_path):
+    """Every result section sweep.csv carries (theta_min.* since the sixth session) is a result, not
+    a swept key: the sweep figures took theta_min.t/value/y for swept parameters and drew each point
+    as its own curve with a legend of them (QA 6's constrained-layout warning)."""
+    from tegap.plots.sweep import read_sweep, swept_params
+
+    raw = {
+        "name": "sweep-gap",
+        "solver": "gap",
+        "material": {
+            "K": 1.0,
+            "eta": 0.05,
+            "relaxation": {"law": "constant", "tau": 1.0},
+            "meso": {"r_m": 1.0, "D": 1.0},
+        },
+        "gap": {"L": 1.0, "elements": 8},
+        "drive": {"control": "rate", "value": 0.1},
+        "time": {"t_end": 0.5},
+        "output": {"times": {"count": 2}, "vtu": False, "plots": False},
+        "sweep": {"drive.value": [0.1, 0.2], "gap.elements": [8, 10], "zip": True},
+    }
+    res = run_sweep(_points(raw), tmp_path, workers=1, quiet=True, plots=True)
+    assert res.all_ok
+    header, rows = read_sweep(tmp_path / "sweep.csv")
+    assert any(c.startswith("theta_min.") for c in header)
+    assert swept_params(header) == ["drive.value", "gap.elements"]
+    assert (tmp_path / "figures" / "sweep_final.png").exists()

@@ -41,6 +41,13 @@ def _case(d: Path) -> dict:
     return yaml.safe_load((d / "case.yaml").read_text(encoding="utf-8")) or {}
 
 
+def _differ(points: Sequence[tuple[dict, Path]], keys: Sequence[str]) -> list[str]:
+    """The key paths among `keys` whose resolved value is not the same in every point's case.yaml
+    (a reference curve drawn from the first point's parameters is then wrong for the others)."""
+    cases = [_case(d) for _, d in points]
+    return [k for k in keys if any(get(c, k) != get(cases[0], k) for c in cases[1:])]
+
+
 def sweep_histories(
     sweep_dir: Path, params: Sequence[str], rows: Sequence[Mapping[str, str]]
 ) -> list[Path]:
@@ -74,6 +81,11 @@ def sweep_histories(
     return [save(fig, sweep_dir / "figures" / "sweep_histories.png")]
 
 
+# what the reference curves of each figure are computed from
+_MODULI_KEYS = ("material.K", "material.eta", "material.relaxation", "drive.oscillation.omega")
+_BAND_KEYS = ("gap.L", "material.K", "material.eta", "material.relaxation", "material.meso.f")
+
+
 def _relax_prefactor(case: Mapping[str, Any]) -> float | None:
     r = get(case, "material.relaxation") or {}
     if r.get("law") == "power" and r.get("n") == 1.0:
@@ -90,6 +102,14 @@ def sweep_moduli(
     key = "drive.oscillation.amplitude"
     points = _point_dirs(sweep_dir, rows)
     if key not in params or not points or "analysis.moduli.G1" not in points[0][0]:
+        return []
+    varied = _differ(points, _MODULI_KEYS)
+    if varied:
+        log.info(
+            "%s: no sweep_moduli figure: Eq. (60) differs between the points (%s)",
+            sweep_dir,
+            ", ".join(varied),
+        )
         return []
     case0 = _case(points[0][1])
     lam = _relax_prefactor(case0)
@@ -150,6 +170,14 @@ def sweep_band(
         or (get(case0, "material.density") or {}).get("profile", {}).get("type", "uniform")
         != "uniform"
     ):
+        return []
+    varied = _differ(points, _BAND_KEYS)
+    if varied:
+        log.info(
+            "%s: no sweep_fig7 figure: its reference curves differ between the points (%s)",
+            sweep_dir,
+            ", ".join(varied),
+        )
         return []
 
     def num(r: Mapping[str, str], k: str) -> float:

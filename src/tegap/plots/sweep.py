@@ -20,10 +20,13 @@ from tegap.plots.common import (
     set_log_if_positive,
     spans_decades,
 )
+from tegap.results import SWEEP_RESULT_SECTIONS
 
 log = logging.getLogger(__name__)
 
-SECTIONS = ("final", "analysis", "energy", "stats")
+# the sections drawn, one PNG each (theta_min/theta_first_negative/beyond_yield are diagnostics: in
+# sweep.csv, not drawn); columns of any result section are never mistaken for swept parameters
+SECTIONS = ("final", "analysis", "energy", "stats", "static_yield")
 _META = ("index", "folder", "status", "reason")
 _SKIP = ("stats.wall_time_s",)
 MAX_PANELS = 12
@@ -46,7 +49,7 @@ def read_sweep(path: str | os.PathLike[str]) -> tuple[list[str], list[dict[str, 
 
 def swept_params(header: Sequence[str]) -> list[str]:
     """The swept key paths: the columns that are neither bookkeeping nor results."""
-    return [c for c in header if c not in _META and c.split(".", 1)[0] not in SECTIONS]
+    return [c for c in header if c not in _META and c.split(".", 1)[0] not in SWEEP_RESULT_SECTIONS]
 
 
 def _x_values(rows: list[dict[str, str]], param: str) -> tuple[np.ndarray, list[str] | None]:
@@ -83,6 +86,13 @@ def plot_sweep(sweep_dir: str | os.PathLike[str]) -> list[Path]:
     groups: dict[tuple[str, ...], list[dict[str, str]]] = {}
     for r in ok:
         groups.setdefault(tuple(r.get(p, "") for p in others), []).append(r)
+    xlabel = f"{xparam} (swept)"
+    if others and len(ok) > 1 and all(len(g) == 1 for g in groups.values()):
+        # zipped lists (or one x per combination): one curve through all points, not one marker
+        # per legend entry
+        groups = {(): ok}
+        xlabel = f"{xparam} (swept, zipped with {', '.join(others)})"
+        others = []
     files: list[Path] = []
     for section in SECTIONS:
         cols = [
@@ -121,7 +131,7 @@ def plot_sweep(sweep_dir: str | os.PathLike[str]) -> list[Path]:
             all_y = np.array([_num(r.get(col, "")) for r in ok])
             if spans_decades(all_y, 2.0):
                 set_log_if_positive(ax, "y", all_y)
-            ax.set_xlabel(f"{xparam} (swept)")
+            ax.set_xlabel(xlabel)
             ax.set_ylabel(_ylabel(col))
             ax.set_title(col, fontsize=9)
             ax.grid(alpha=0.3, which="both")

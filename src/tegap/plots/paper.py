@@ -41,11 +41,22 @@ def _case(d: Path) -> dict:
     return yaml.safe_load((d / "case.yaml").read_text(encoding="utf-8")) or {}
 
 
-def _differ(points: Sequence[tuple[dict, Path]], keys: Sequence[str]) -> list[str]:
-    """The key paths among `keys` whose resolved value is not the same in every point's case.yaml
-    (a reference curve drawn from the first point's parameters is then wrong for the others)."""
+def _reference_shared(
+    sweep_dir: Path, points: Sequence[tuple[dict, Path]], keys: Sequence[str], figure: str
+) -> bool:
+    """True when every point's case.yaml has the same value at each key path of `keys` (what a
+    figure's reference curve is computed from); otherwise the curve drawn from the first point would
+    be wrong for the others, and the figure is skipped with an info log naming the keys."""
     cases = [_case(d) for _, d in points]
-    return [k for k in keys if any(get(c, k) != get(cases[0], k) for c in cases[1:])]
+    varied = [k for k in keys if any(get(c, k) != get(cases[0], k) for c in cases[1:])]
+    if varied:
+        log.info(
+            "%s: no %s figure: its reference differs between the points (%s)",
+            sweep_dir,
+            figure,
+            ", ".join(varied),
+        )
+    return not varied
 
 
 def sweep_histories(
@@ -103,13 +114,7 @@ def sweep_moduli(
     points = _point_dirs(sweep_dir, rows)
     if key not in params or not points or "analysis.moduli.G1" not in points[0][0]:
         return []
-    varied = _differ(points, _MODULI_KEYS)
-    if varied:
-        log.info(
-            "%s: no sweep_moduli figure: Eq. (60) differs between the points (%s)",
-            sweep_dir,
-            ", ".join(varied),
-        )
+    if not _reference_shared(sweep_dir, points, _MODULI_KEYS, "sweep_moduli"):
         return []
     case0 = _case(points[0][1])
     lam = _relax_prefactor(case0)
@@ -171,13 +176,7 @@ def sweep_band(
         != "uniform"
     ):
         return []
-    varied = _differ(points, _BAND_KEYS)
-    if varied:
-        log.info(
-            "%s: no sweep_fig7 figure: its reference curves differ between the points (%s)",
-            sweep_dir,
-            ", ".join(varied),
-        )
+    if not _reference_shared(sweep_dir, points, _BAND_KEYS, "sweep_fig7"):
         return []
 
     def num(r: Mapping[str, str], k: str) -> float:

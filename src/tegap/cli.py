@@ -109,6 +109,10 @@ def _cmd_check(args: argparse.Namespace) -> int:
     case = load_case(args.case, args.set)
     sys.stdout.write(dump_case(case, __version__))
     sys.stdout.write(f"# solver chosen: {choose_solver(case)}\n")
+    from tegap.config.checks import case_notes
+
+    for note in case_notes(case):
+        sys.stdout.write(f"# note: {note}\n")
     if case.drive.control == "rate":
         what = "wall velocity V" if case.gap is not None else "shear rate γ̇ (V = 2γ̇L in a gap)"
         sys.stdout.write(f"# drive.value is the {what}\n")

@@ -15,6 +15,7 @@ from typing import Any
 
 from tegap import __version__, interrupt
 from tegap.config import Case, is_uniform
+from tegap.config.checks import case_notes
 from tegap.errors import RunFailure
 from tegap.results import Fanout, Final, Frame, Recorder, RunMeta
 
@@ -119,6 +120,11 @@ def run_case(
         if done is not None:
             return done
     writer = OutputObserver(out, case, __version__, resume=resume)
+    notes = case_notes(case)
+    for note in notes:
+        log.warning("%s: %s", case.name, note)
+    if notes:
+        writer.summary_extra["notes"] = notes
     recorder = Recorder()
     progress = Progress(quiet=quiet)
     observer = Fanout(recorder, writer, progress)

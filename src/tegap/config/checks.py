@@ -315,6 +315,7 @@ def check_case(case: s.Case) -> None:
             allowed="> 0",
         )
     _check_nonnegative(case.initial.T_m, "initial.T_m", "the meso-temperature T_m")
+    _check_theta_zero_on_ode_core(case)
     if m.density is not None:
         _check_density_range(m.density)
     profiles: list[tuple[str, s.Profile]] = []
@@ -419,6 +420,67 @@ def check_case(case: s.Case) -> None:
             has_value=True,
             allowed="0 with mode: mobile",
         )
+
+
+def _uniform_value(value: float | s.Profile) -> float | None:
+    """The number of a uniform initial value (a float or a `type: uniform` profile), else None."""
+    if isinstance(value, s.Profile):
+        return value.value if value.type == "uniform" else None
+    return float(value)
+
+
+def _theta_zero_fixed_point(case: s.Case) -> bool:
+    """T_m(0) = 0 (uniform, not a critical start) with the aging meso law, Eq. (41): θ = 0 is then a
+    fixed point that shear makes unstable, ∂θ/∂t ≈ r_m f²γ̇²θ/T₁² for θ ≪ T₁²."""
+    return (
+        case.material.meso.T1 is not None
+        and not case.initial.critical
+        and case.flow_curve is None
+        and _uniform_value(case.initial.T_m) == 0.0
+    )
+
+
+def _check_theta_zero_on_ode_core(case: s.Case) -> None:
+    """The ODE core solves for ln θ under stress control (MODEL.md §6), so it cannot start at θ = 0:
+    without T₁ it starts at the θ a 1e-8 fraction of the initial rate heats (harmless: the source
+    f²γ̇² fills θ at once), but at the unstable fixed point of Eq. (41) that seed alone decides
+    whether the material fluidizes (QA 7: Σ = 1 on an aging material fluidized to γ̇ = 0.87 where
+    the exact solution keeps T_m = 0 and flows at 0.476). Refused rather than answered by the seed."""
+    if case.drive.control != "stress" or not _theta_zero_fixed_point(case):
+        return
+    if not runs_on_ode_core(case):
+        return
+    raise CaseError(
+        "T_m = 0 with material.meso.T1 (Eq. (41)) is a fixed point that shear makes unstable (θ "
+        "grows at r_m f²γ̇²/T₁²); the uniform core solves for ln θ under stress control and would "
+        "have to seed θ > 0, and the seed alone would decide whether the material fluidizes",
+        path="initial.T_m",
+        value=0.0,
+        has_value=True,
+        allowed="T_m > 0 (the value decides when the material fluidizes), or solver: gap (θ "
+        "stays exactly 0 there unless round-off perturbs it)",
+    )
+
+
+def case_notes(case: s.Case) -> list[str]:
+    """Physics a valid case may not mean (printed by `tegap check`, logged and kept in
+    summary.json `notes` by a run)."""
+    notes = []
+    m = case.material
+    if m.rho > 0 and runs_on_ode_core(case) and case.gap is None:
+        notes.append(
+            f"material.rho = {m.rho:g} has no effect in uniform shear (homogeneous flow: ∂σ/∂y = 0, "
+            "no inertia); give a gap: section to resolve inertia across a gap"
+        )
+    d = case.drive
+    at_rest = d.control == "rate" and d.value == 0 and d.protocol is None and not d.initial_value
+    if _theta_zero_fixed_point(case) and not (at_rest and d.oscillation is None):
+        notes.append(
+            "initial.T_m = 0 with material.meso.T1: θ = 0 is a fixed point of Eq. (41) that shear "
+            "makes unstable (θ grows at r_m f²γ̇²/T₁²): θ stays 0 only as long as nothing perturbs "
+            "it, and a perturbation below round-off would fluidize the material"
+        )
+    return notes
 
 
 def _check_analysis_needs(case: s.Case) -> None:

@@ -353,13 +353,7 @@ class Stepper:
         th = y[self.P.layout.theta]
         i = int(np.argmin(th))
         if th[i] < -self._theta_tol(th):
-            reason = f"meso-temperature θ = T_m² < 0 ({th[i]:.3g})"
-            first = self.theta_first_negative
-            if first is not None and first["t"] < t:
-                reason += (
-                    f"; first below 0 ({first['value']:.3g}) at the step t = {first['t']:.6g}, "
-                    f"y = {first['y']:.6g}"
-                )
+            reason = f"meso-temperature θ = T_m² < 0 ({th[i]:.3g})" + self._first_negative_text(t)
             failure = RunFailure(
                 reason,
                 t=t,
@@ -370,6 +364,17 @@ class Stepper:
             failure.stats = self.stats_so_far()
             failure.extra = self._failure_extra()
             raise failure
+
+    def _first_negative_text(self, t: float) -> str:
+        """'; θ first below 0 … at the step t = …, y = …' when a step before t had θ < 0 beyond
+        round-off (a run that then fails for another reason, e.g. IDA's step count, says so too)."""
+        first = self.theta_first_negative
+        if first is None or not first["t"] < t:
+            return ""
+        return (
+            f"; θ = T_m² first below 0 ({first['value']:.3g}) at the step t = {first['t']:.6g}, "
+            f"y = {first['y']:.6g}"
+        )
 
     def theta_min_report(self) -> dict:
         """The lowest θ = T_m² of all steps, when and where (`summary.json` `theta_min`): only output
@@ -449,7 +454,11 @@ class Stepper:
                     if not res.success:
                         kind = "too_many_steps" if res.status == IDA_TOO_MUCH_WORK else "diverged"
                         raise self._fail(
-                            f"IDA: {res.message}", float(res.t), res.y, res.yp, kind=kind
+                            f"IDA: {res.message}{self._first_negative_text(float(res.t))}",
+                            float(res.t),
+                            res.y,
+                            res.yp,
+                            kind=kind,
                         )
                     y, yp = res.y.copy(), res.yp.copy()
                     if res.status != ROOT_RETURN:

@@ -1,0 +1,113 @@
+"""Black-box QA round 7 (a randomized gap-vs-uniform differential test): the unstable θ = 0 fixed
+point of the aging meso law, Eq. (41); ρ in uniform shear; a failure message that must say where θ
+first went negative."""
+
+from __future__ import annotations
+
+import copy
+import json
+
+import pytest
+
+from .test_cli import _case, _tegap
+
+# An aging material (Eq. (40), K = K0(1 + Δ) while T_m = 0) with the aging meso law Eq. (41) under a
+# constant stress, from ε = 0, T_m = 0.
+AGING_STRESS = {
+    "name": "seed",
+    "material": {
+        "K": 1.0,
+        "eta": 0.1,
+        "relaxation": {"law": "constant", "tau": 1.0},
+        "elasticity": {"law": "aging", "Delta": 1.0, "alpha": 1.0, "T1": 0.5},
+        "meso": {"r_m": 1.0, "f": 1.0, "T1": 0.1},
+    },
+    "drive": {"control": "stress", "value": 1.0},
+    "initial": {"eps_e": 0.0, "T_m": 0.0},
+    "time": {"t_end": 10.0, "rtol": 1e-8, "atol": 1e-12},
+    "output": {"times": {"count": 5}, "plots": False},
+}
+
+
+def test_ode_core_refuses_to_seed_the_unstable_theta_zero_fixed_point(tmp_path):
+    """The ODE core solves for ln θ under stress control and started T_m = 0 at 1e-8·f·|γ̇₀|: with
+    Eq. (41) that seed alone fluidized the material (γ̇ = 0.871 at t = 10 where the exact solution,
+    T_m ≡ 0, flows at 0.476). Now exit 2, naming initial.T_m and what to give instead."""
+    path = _case(tmp_path, AGING_STRESS)
+    r = _tegap("run", str(path), "--out", str(tmp_path / "out"), "--quiet")
+    assert r.returncode == 2, r.stderr
+    assert "initial.T_m" in r.stderr and "meso.T1" in r.stderr and "allowed" in r.stderr
+    assert not (tmp_path / "out" / "summary.json").exists()
+    # T_m > 0 runs on the ODE core
+    raw = copy.deepcopy(AGING_STRESS)
+    raw["initial"]["T_m"] = 1e-6
+    assert _tegap("check", str(_case(tmp_path, raw, "ok.yaml"))).returncode == 0
+
+
+def test_gap_keeps_theta_zero_and_meets_the_closed_form(tmp_path):
+    """On the gap θ stays exactly 0: K = K0(1 + Δ) = 2, τ = 1, so the steady state of
+    ε' = γ̇ − ε/τ with 2ε + ηγ̇ = Σ is γ̇ = ε = Σ/(2 + η/τ) = 1/2.1 (closed form; the transient decays at
+    rate (2 + η/τ)/η = 21, gone by t = 10). The run says why θ = 0 is fragile (a note)."""
+    raw = copy.deepcopy(AGING_STRESS) | {"solver": "gap", "gap": {"L": 1.0, "elements": 2}}
+    raw["output"]["vtu"] = False
+    path = _case(tmp_path, raw)
+    check = _tegap("check", str(path))
+    assert check.returncode == 0 and "# note: initial.T_m = 0 with material.meso.T1" in check.stdout
+    r = _tegap("run", str(path), "--out", str(tmp_path / "out"), "--quiet")
+    assert r.returncode == 0, r.stderr
+    s = json.loads((tmp_path / "out" / "summary.json").read_text())
+    gamma_dot = s["final"]["wall_velocity"] / (2 * 1.0)  # γ̇ = ½∂v/∂y = V/(2L), MODEL.md
+    assert gamma_dot == pytest.approx(1.0 / 2.1, rel=1e-6)
+    assert any("Eq. (41)" in n for n in s["notes"])
+
+
+def test_density_in_uniform_shear_is_noted():
+    """A uniform-form case with ρ > 0 runs on the ODE core, where inertia has no effect: said by
+    `check` (it was silent; with solver: gap the same file's 16-element gap gives σ(1) = 3.33, not
+    0.416)."""
+    from tegap.config import case_from_dict
+    from tegap.config.checks import case_notes
+
+    raw = {
+        "name": "rho",
+        "material": {
+            "K": 1.0,
+            "eta": 0.1,
+            "rho": 1.0,
+            "relaxation": {"law": "constant", "tau": 1.0},
+            "meso": {"r_m": 1.0},
+        },
+        "drive": {"control": "rate", "value": 0.5},
+        "time": {"t_end": 1.0},
+    }
+    notes = case_notes(case_from_dict(raw))
+    assert len(notes) == 1 and "material.rho = 1 has no effect in uniform shear" in notes[0]
+    raw["material"]["rho"] = 0.0
+    assert case_notes(case_from_dict(raw)) == []
+
+
+def test_a_run_stopped_by_the_step_count_says_where_theta_first_went_negative(tmp_path):
+    """θ ran away below 0 from round-off at the unstable fixed point (power law, Σ = 0.5) and IDA
+    then stopped on max_steps: the message named only that; README promises the first step where θ
+    went below 0 in the message too (it was in summary.json only)."""
+    raw = {
+        "name": "t1",
+        "solver": "gap",
+        "gap": {"L": 2.0, "elements": 3},
+        "material": {
+            "K": 1.0,
+            "eta": 0.01,
+            "relaxation": {"law": "power", "n": 1.0, "lambda": 4.0},
+            "meso": {"r_m": 1.0, "f": 1.0, "T1": 0.1},
+        },
+        "drive": {"control": "stress", "value": 0.5},
+        "initial": {"eps_e": 0.0, "T_m": 0.0},
+        "time": {"t_end": 2.0, "rtol": 1e-8, "atol": 1e-12, "max_steps": 3000},
+        "output": {"times": {"count": 10}, "vtu": False, "plots": False},
+    }
+    r = _tegap("run", str(_case(tmp_path, raw)), "--out", str(tmp_path / "out"), "--quiet")
+    assert r.returncode == 3
+    s = json.loads((tmp_path / "out" / "summary.json").read_text())
+    first = s["theta_first_negative"]
+    assert first["value"] < 0
+    assert f"first below 0 ({first['value']:.3g}) at the step t = {first['t']:.6g}" in r.stderr

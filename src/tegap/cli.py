@@ -108,7 +108,15 @@ def _cmd_check(args: argparse.Namespace) -> int:
 
     case = load_case(args.case, args.set)
     sys.stdout.write(dump_case(case, __version__))
-    sys.stdout.write(f"# solver chosen: {choose_solver(case)}\n")
+    kind = choose_solver(case)
+    sys.stdout.write(f"# solver chosen: {kind}\n")
+    if kind == "gap" and case.gap is None:
+        from tegap.gap.problem import UNIFORM_ELEMENTS, UNIFORM_L
+
+        sys.stdout.write(
+            f"# gap: none given: the gap solver runs the uniform limit on L = {UNIFORM_L:g} with "
+            f"{UNIFORM_ELEMENTS} P1 elements (wall velocity V = 2γ̇L; summary.json 'mesh')\n"
+        )
     from tegap.config.checks import case_notes
 
     for note in case_notes(case):

@@ -111,3 +111,15 @@ def test_a_run_stopped_by_the_step_count_says_where_theta_first_went_negative(tm
     first = s["theta_first_negative"]
     assert first["value"] < 0
     assert f"first below 0 ({first['value']:.3g}) at the step t = {first['t']:.6g}" in r.stderr
+
+
+def test_check_shows_the_mesh_of_a_uniform_form_case_on_the_gap(tmp_path):
+    """`solver: gap` on a uniform-form case runs on a mesh `check` did not show (case.yaml says
+    gap: null); V = 2γ̇L needs that L."""
+    raw = copy.deepcopy(AGING_STRESS) | {"solver": "gap"}
+    raw["initial"]["T_m"] = 0.1
+    r = _tegap("check", str(_case(tmp_path, raw)))
+    assert r.returncode == 0
+    assert (
+        "# gap: none given: the gap solver runs the uniform limit on L = 1 with 16 P1" in r.stdout
+    )

@@ -56,7 +56,7 @@ class CaseError(Exception):
             where += f": {self.path}"
         parts = [f"{where}: {self.reason}"]
         if self.has_value:
-            parts.append(f"found {self.value!r}")
+            parts.append(f"found {_shown(self.value)}")
         if self.allowed:
             parts.append(f"allowed: {self.allowed}")
         if self.suggestion:
@@ -65,6 +65,16 @@ class CaseError(Exception):
 
     def __str__(self) -> str:
         return self.render()
+
+
+def _shown(value: object, limit: int = 120) -> str:
+    """repr of a found value, shortened: an integer of hundreds of digits as its magnitude, any
+    other long repr cut (a 10 MB list must not become the message)."""
+    if isinstance(value, int) and not isinstance(value, bool) and abs(value) >= 10**20:
+        digits = len(str(abs(value)))
+        return f"{'-' if value < 0 else ''}~1e{digits - 1} (an integer of {digits} digits)"
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 1] + "…"
 
 
 class RunFailure(Exception):

@@ -123,3 +123,43 @@ def test_check_shows_the_mesh_of_a_uniform_form_case_on_the_gap(tmp_path):
     assert (
         "# gap: none given: the gap solver runs the uniform limit on L = 1 with 16 P1" in r.stdout
     )
+
+
+# ---------------------------------------------------------------- QA 7b: input fuzzing
+BIG_INT = 10**400  # YAML reads 1 followed by 400 zeros as an int of any size
+
+
+@pytest.mark.parametrize("key", ["material.K", "time.t_end", "gap.elements"])
+def test_an_integer_beyond_float_range_is_bad_input(tmp_path, key):
+    """float(10**400) raises OverflowError: check said 'internal error', exit 1. Now exit 2 with the
+    key and the magnitude (not 401 digits) in the message."""
+    path = tmp_path / "c.yaml"
+    path.write_text(
+        "name: x\nmaterial: {K: 1.0, eta: 0.1, relaxation: {law: constant, tau: 1.0}, "
+        "meso: {r_m: 1.0}}\ndrive: {value: 1.0}\ntime: {t_end: 1.0}\ngap: {L: 1.0, elements: 4}\n"
+    )
+    r = _tegap("check", str(path), "--set", f"{key}={BIG_INT}")
+    assert r.returncode == 2, r.stderr
+    assert key in r.stderr and "~1e400 (an integer of 401 digits)" in r.stderr
+    assert "internal error" not in r.stderr
+
+
+@pytest.mark.parametrize(
+    ("times", "key"),
+    [
+        ("{every: 1e-300}", "output.times.every"),
+        ("{count: 100000000000}", "output.times.count"),
+        ("{log: {from: 0.1, count: 10000000}}", "output.times.log.count"),
+    ],
+)
+def test_more_output_times_than_a_run_can_hold_are_refused_by_check(tmp_path, times, key):
+    """`check` accepted them and the run failed with 'Maximum allowed size exceeded' or a 745 GiB
+    allocation."""
+    path = tmp_path / "c.yaml"
+    path.write_text(
+        "name: x\nmaterial: {K: 1.0, eta: 0.1, relaxation: {law: constant, tau: 1.0}, "
+        "meso: {r_m: 1.0}}\ndrive: {value: 1.0}\ntime: {t_end: 3.0}\n"
+    )
+    r = _tegap("check", str(path), "--set", f"output.times={times}")
+    assert r.returncode == 2, r.stderr
+    assert key in r.stderr and "at most 1e+06 output times" in r.stderr

@@ -314,6 +314,7 @@ def check_case(case: s.Case) -> None:
             has_value=True,
             allowed="> 0",
         )
+    _check_output_count(case)
     _check_nonnegative(case.initial.T_m, "initial.T_m", "the meso-temperature T_m")
     _check_theta_zero_on_ode_core(case)
     if m.density is not None:
@@ -378,6 +379,20 @@ def check_case(case: s.Case) -> None:
             raise CaseError("a log-spaced flow curve needs 'to'", path="flow_curve.to")
         if fc.rates.every is not None:
             raise CaseError("rates take list, log or count", path="flow_curve.rates.every")
+        n_rates = (
+            fc.rates.count
+            if fc.rates.count is not None
+            else (fc.rates.log.count if fc.rates.log is not None else 0)
+        )
+        if n_rates > s.MAX_OUTPUT_TIMES:
+            key = "count" if fc.rates.count is not None else "log.count"
+            raise CaseError(
+                "too many rates (one steady state or dwell each)",
+                path=f"flow_curve.rates.{key}",
+                value=n_rates,
+                has_value=True,
+                allowed=f"at most {s.MAX_OUTPUT_TIMES:.0e} rates",
+            )
         if fc.method == "transient" and fc.dwell is None:
             raise CaseError(
                 "a transient flow curve needs 'dwell', the time held at each rate",
@@ -419,6 +434,34 @@ def check_case(case: s.Case) -> None:
             value=m.density.A_slope,
             has_value=True,
             allowed="0 with mode: mobile",
+        )
+
+
+def _check_output_count(case: s.Case) -> None:
+    """At most MAX_OUTPUT_TIMES frames (fuzzing: every: 1e-300 or count: 1e11 passed `check` and
+    then failed in the run with "Maximum allowed size exceeded" / a 745 GiB allocation)."""
+    o = case.output.times
+    if o.every is not None:
+        key, n = "every", case.time.t_end / o.every
+    elif o.count is not None:
+        key, n = "count", float(o.count)
+    elif o.log is not None:
+        key, n = "log.count", float(o.log.count)
+    else:
+        return
+    if n > s.MAX_OUTPUT_TIMES:
+        value = o.every if key == "every" else int(n)
+        raise CaseError(
+            f"{n:.3g} output times (each one a history row, and on the gap a VTU file)",
+            path=f"output.times.{key}",
+            value=value,
+            has_value=True,
+            allowed=f"at most {s.MAX_OUTPUT_TIMES:.0e} output times"
+            + (
+                f" (every ≥ t_end/{s.MAX_OUTPUT_TIMES:.0e} = {case.time.t_end / s.MAX_OUTPUT_TIMES:.3g})"
+                if key == "every"
+                else ""
+            ),
         )
 
 

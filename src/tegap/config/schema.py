@@ -39,6 +39,7 @@ def field_(
 # --------------------------------------------------------------------------------------- material
 
 MAX_ELEMENTS = 10_000_000  # gap.elements, and the mesh after gap.refine (tegap.config.checks)
+MAX_OUTPUT_TIMES = 10**6  # frames of one run (history rows; VTU files on the gap)
 
 
 @dataclass(frozen=True)
@@ -373,4 +374,11 @@ YAML_NAMES: dict[tuple[type, str], str] = {
 
 
 def is_finite_number(x: Any) -> bool:
-    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(float(x))
+    """A YAML number (not a bool) that is finite as a float: an integer beyond ±1.8e308 (YAML
+    reads 1000…0 as an int of any size) is not."""
+    if not isinstance(x, (int, float)) or isinstance(x, bool):
+        return False
+    try:
+        return math.isfinite(float(x))
+    except OverflowError:
+        return False

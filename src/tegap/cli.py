@@ -107,9 +107,18 @@ def _cmd_check(args: argparse.Namespace) -> int:
     from tegap.run import choose_solver
 
     case = load_case(args.case, args.set)
+    n_points = None
+    if case.sweep is not None:  # every point is validated, as `run` does before starting any
+        from tegap.config.load import read_yaml
+        from tegap.sweep import sweep_points
+
+        raw = read_yaml(args.case)
+        n_points = len(sweep_points(case, raw, args.set, source=args.case))
     sys.stdout.write(dump_case(case, __version__))
     kind = choose_solver(case)
     sys.stdout.write(f"# solver chosen: {kind}\n")
+    if n_points is not None:
+        sys.stdout.write(f"# sweep: {n_points} points, each one validated\n")
     if kind == "gap" and case.gap is None:
         from tegap.gap.problem import UNIFORM_ELEMENTS, UNIFORM_L
 

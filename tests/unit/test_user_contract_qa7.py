@@ -163,3 +163,26 @@ def test_more_output_times_than_a_run_can_hold_are_refused_by_check(tmp_path, ti
     r = _tegap("check", str(path), "--set", f"output.times={times}")
     assert r.returncode == 2, r.stderr
     assert key in r.stderr and "at most 1e+06 output times" in r.stderr
+
+
+def test_check_validates_every_sweep_point(tmp_path):
+    """`check` validated the base case only, so a sweep with an out-of-range or mistyped value passed
+    it and `run` then refused it (QA 7b: 17 sweep variants per shipped case)."""
+    raw = {
+        "name": "x",
+        "material": {
+            "K": 1.0,
+            "eta": 0.1,
+            "relaxation": {"law": "constant", "tau": 1.0},
+            "meso": {"r_m": 1.0},
+        },
+        "drive": {"value": 1.0},
+        "time": {"t_end": 1.0},
+        "sweep": {"material.K": [1.0, -1.0]},
+    }
+    r = _tegap("check", str(_case(tmp_path, raw)))
+    assert r.returncode == 2
+    assert "material.K: sweep point 1 (material.K=-1.0): out of range" in r.stderr
+    raw["sweep"] = {"material.K": [1.0, 2.0, 4.0]}
+    r = _tegap("check", str(_case(tmp_path, raw)))
+    assert r.returncode == 0 and "# sweep: 3 points, each one validated" in r.stdout

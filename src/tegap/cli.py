@@ -10,6 +10,7 @@ import argparse
 import logging
 import os
 import sys
+import tempfile
 import traceback
 from collections.abc import Sequence
 from pathlib import Path
@@ -144,6 +145,34 @@ def _cmd_check(args: argparse.Namespace) -> int:
     return 0
 
 
+def _check_out_dir(out: str) -> None:
+    """The output folder can be created and written, before anything runs (bad --out values were
+    'internal error', exit 1, after the case was read: an existing file, a path under a file, /proc,
+    a read-only folder, a name too long; `--out ""` wrote into the current folder)."""
+    if not out.strip():
+        raise CaseError(
+            "an empty folder name", file='--out ""', allowed="a folder path (default runs/<name>/)"
+        )
+    d = Path(out)
+    created: list[Path] = []  # removed again: a refused or failing check leaves nothing behind
+    try:
+        if d.exists() and not d.is_dir():
+            raise CaseError("--out names an existing file, not a folder", file=out)
+        missing = [p for p in (d, *d.parents) if not p.exists()]
+        for p in reversed(missing):
+            p.mkdir()
+            created.append(p)
+        with tempfile.TemporaryFile(dir=d):
+            pass
+    except OSError as exc:
+        raise CaseError(
+            f"cannot write the output folder ({exc.strerror or exc})", file=out[:300]
+        ) from None
+    finally:
+        for p in reversed(created):
+            p.rmdir()
+
+
 def _cmd_run(
     args: argparse.Namespace, sweep_params: Sequence[str] = (), zipped: bool = False
 ) -> int:
@@ -151,10 +180,12 @@ def _cmd_run(
 
     raw = read_yaml(args.case)
     case = case_from_dict(raw, source=args.case, overrides=args.set)
+    out_dir = args.out if args.out is not None else str(Path("runs") / case.name)
     if case.sweep is not None or sweep_params:
         from tegap.sweep import run_sweep, sweep_points
 
         points = sweep_points(case, raw, args.set, sweep_params, zipped, source=args.case)
+        _check_out_dir(out_dir)
         result = run_sweep(
             points,
             out_dir=args.out or str(Path("runs") / case.name),
@@ -178,7 +209,8 @@ def _cmd_run(
         return 0
     from tegap.run import already_finished, run_case
 
-    out = args.out or str(Path("runs") / case.name)
+    out = out_dir
+    _check_out_dir(out)
     if args.resume and already_finished(case, out) is not None:
         if not args.quiet:
             print(f"{case.name}: ok (already finished, nothing to resume) → {out}")
@@ -196,11 +228,20 @@ def _cmd_run(
 
 
 def _cmd_plot(args: argparse.Namespace) -> int:
-    from tegap.plots import plot_run, plot_sweep
-
     d = Path(args.run_dir)
     if not d.is_dir():
         raise CaseError("no such run folder", file=str(d))
+    try:
+        return _plot_folder(d)
+    except (ValueError, KeyError, IndexError, OSError) as exc:  # JSONDecodeError is a ValueError
+        raise CaseError(
+            f"cannot read the run folder's outputs ({type(exc).__name__}: {exc})", file=str(d)
+        ) from None
+
+
+def _plot_folder(d: Path) -> int:
+    from tegap.plots import plot_run, plot_sweep
+
     if (d / "sweep.csv").exists():
         files = plot_sweep(d)
     elif (d / "summary.json").exists() or (d / "history.csv").exists():

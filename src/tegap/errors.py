@@ -17,7 +17,11 @@ EXIT_RUN_FAILED = 3
 
 def nearest(word: str, choices: Iterable[str]) -> str | None:
     """The closest of `choices` to `word` (for "did you mean" hints), or None."""
-    found = difflib.get_close_matches(str(word), list(choices), n=1, cutoff=0.5)
+    choices = list(choices)
+    same_but_case = [c for c in choices if c.lower() == str(word).lower()]
+    if same_but_case:  # 'k' for 'K', 'meso.d' for 'D' (difflib scores one-letter keys 0)
+        return same_but_case[0]
+    found = difflib.get_close_matches(str(word), choices, n=1, cutoff=0.5)
     return found[0] if found else None
 
 

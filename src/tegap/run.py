@@ -222,7 +222,14 @@ def _gap_restart_kwargs(case: Case, out: Path, resume: bool) -> dict:
         if not path.exists():
             log.warning("--resume: no checkpoint in %s, starting from t = 0", out)
             return kwargs
-        ck = read_checkpoint(path)
+        try:
+            ck = read_checkpoint(path)
+        except Exception as exc:  # truncated, not a zip, pickled objects: not a tegap checkpoint
+            raise CaseError(
+                f"the checkpoint cannot be read ({type(exc).__name__}: {exc}); run without "
+                "--resume or use another --out",
+                file=str(path),
+            ) from None
         if (ck.meta or {}).get("case_hash") != digest:
             raise CaseError(
                 "the checkpoint belongs to a different case (or other --set values); "

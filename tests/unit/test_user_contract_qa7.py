@@ -186,3 +186,103 @@ def test_check_validates_every_sweep_point(tmp_path):
     raw["sweep"] = {"material.K": [1.0, 2.0, 4.0]}
     r = _tegap("check", str(_case(tmp_path, raw)))
     assert r.returncode == 0 and "# sweep: 3 points, each one validated" in r.stdout
+
+
+def _base_yaml(tmp_path, extra: str = "") -> str:
+    path = tmp_path / "c.yaml"
+    path.write_text(
+        "name: x\nmaterial: {K: 1.0, eta: 0.1, relaxation: {law: constant, tau: 1.0}, "
+        "meso: {r_m: 1.0}}\ndrive: {value: 1.0}\ntime: {t_end: 1.0}\n" + extra
+    )
+    return str(path)
+
+
+@pytest.mark.parametrize(
+    ("text", "said"),
+    [
+        ("zz: &a [*a]\n", "a YAML alias refers to itself"),
+        ("zz: " + "[" * 3000 + "]" * 3000 + "\n", "nested deeper than 64 levels"),
+    ],
+)
+def test_recursive_or_deep_yaml_is_bad_input(tmp_path, text, said):
+    """Both raised RecursionError: 'internal error', exit 1."""
+    r = _tegap("check", _base_yaml(tmp_path, text))
+    assert r.returncode == 2 and said in r.stderr and "internal error" not in r.stderr
+
+
+@pytest.mark.parametrize(
+    ("out", "said"),
+    [
+        ("", "an empty folder name"),
+        ("afile", "names an existing file"),
+        ("afile/sub", "cannot write the output folder"),
+        ("n" * 300, "cannot write the output folder"),
+    ],
+)
+def test_an_unusable_out_folder_is_bad_input_before_anything_runs(tmp_path, out, said):
+    """An existing file, a path under a file or a name too long were 'internal error' (exit 1);
+    `--out ""` wrote the outputs into the current folder."""
+    (tmp_path / "afile").write_text("keep me")
+    case = _base_yaml(tmp_path)
+    r = _tegap("run", case, "--out", out, "--quiet", "--no-plots", cwd=tmp_path)
+    assert r.returncode == 2 and said in r.stderr, r.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["afile", "c.yaml"]
+    assert (tmp_path / "afile").read_text() == "keep me"
+
+
+def test_a_name_too_long_for_a_folder_is_refused_by_check(tmp_path):
+    """A 300-character name passed check, and run (default --out runs/<name>) failed with exit 1."""
+    r = _tegap("check", _base_yaml(tmp_path), "--set", "name=" + "n" * 300)
+    assert r.returncode == 2 and "at most 200 bytes" in r.stderr
+
+
+@pytest.mark.parametrize(
+    ("files", "said"),
+    [({"summary.json": "{x"}, "JSONDecodeError"), ({"history.csv": "t,x\n0,1\n"}, "KeyError")],
+)
+def test_plot_on_a_damaged_run_folder_is_bad_input(tmp_path, files, said):
+    for name, text in files.items():
+        (tmp_path / name).write_text(text)
+    r = _tegap("plot", str(tmp_path))
+    assert r.returncode == 2 and "cannot read the run folder's outputs" in r.stderr
+    assert said in r.stderr
+
+
+@pytest.mark.parametrize(
+    ("sets", "key", "said"),
+    [
+        (["initial.critical=true", "initial.T_m=0.3"], "initial.T_m", "would be ignored"),
+        (["gap={LL: 3}"], "gap.LL", "did you mean 'L'?"),
+        (["material.k=3"], "material.k", "did you mean 'K'?"),
+        (["time.max_steps=9223372036854775808"], "time.max_steps", "out of range"),
+    ],
+)
+def test_values_that_were_silently_ignored_or_badly_explained(tmp_path, sets, key, said):
+    """QA 7b: critical: true ignored the explicit T_m; a typo for gap.L got 'needs the gap width
+    L' without naming it; one-letter keys that differ by case got no 'did you mean'; max_steps 2**63
+    passed check and overflowed in the run (exit 3)."""
+    args = [a for kv in sets for a in ("--set", kv)]
+    r = _tegap("check", _base_yaml(tmp_path), *args)
+    assert r.returncode == 2 and key in r.stderr and said in r.stderr, r.stderr
+
+
+def test_mobile_density_keys_on_a_frozen_density_are_refused(tmp_path):
+    """Deleting `mode: mobile` froze the density silently, keeping M, k_rho and the double well in
+    the resolved case unused; w0 keys of the other type likewise. A resolved case (every default
+    written) still loads."""
+    base = "gap: {L: 1.0, elements: 4}\nsolver: gap\ninitial: {T_m: 0.1}\n"
+    path = _base_yaml(tmp_path, base)
+    case = tmp_path / "c.yaml"
+    case.write_text(
+        case.read_text().replace("meso: {r_m: 1.0}}", "meso: {r_m: 1.0}, density: {M: 5.0}}")
+    )
+    r = _tegap("check", path)
+    assert r.returncode == 2 and "material.density.M: not used by 'mode: frozen'" in r.stderr
+    r = _tegap("check", path, "--set", "material.density={mode: mobile, M: 1.0, w0: {b: 0.1}}")
+    assert r.returncode == 2 and "material.density.w0.b: not used by 'quadratic'" in r.stderr
+    # the same case with the default M = 0 written out loads, and so does its resolved case.yaml
+    r = _tegap("check", path, "--set", "material.density={M: 0.0}")
+    assert r.returncode == 0, r.stderr
+    resolved = tmp_path / "resolved.yaml"
+    resolved.write_text(r.stdout)
+    assert _tegap("check", str(resolved)).returncode == 0

@@ -331,18 +331,44 @@ def _unique_mapping(loader: _UniqueKeyLoader, node: yaml.MappingNode, deep: bool
 _UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _unique_mapping)
 
 
+MAX_DEPTH = 64  # nesting of a case file's mappings and lists (the schema's is 5)
+
+
+def _check_nesting(raw: Any, file: str) -> None:
+    """Refuse a recursive alias (`a: &x [*x]`) or nesting deeper than MAX_DEPTH: both made the
+    recursive conversions below raise RecursionError ('internal error', exit 1)."""
+    stack: list[tuple[Any, int, frozenset]] = [(raw, 0, frozenset())]
+    while stack:
+        node, depth, above = stack.pop()
+        if not isinstance(node, (dict, list)):
+            continue
+        if id(node) in above:
+            raise CaseError("a YAML alias refers to itself (a recursive structure)", file=file)
+        if depth > MAX_DEPTH:
+            raise CaseError(f"mappings and lists nested deeper than {MAX_DEPTH} levels", file=file)
+        children = node.values() if isinstance(node, dict) else node
+        inner = above | {id(node)}
+        stack.extend((c, depth + 1, inner) for c in children)
+
+
 def read_yaml(path: str | Path) -> dict:
     path = Path(path)
-    if not path.exists():
-        raise CaseError("no such file", file=str(path))
-    if path.is_dir():
-        raise CaseError("is a directory, not a case file", file=str(path))
     try:
+        if not path.exists():
+            raise CaseError("no such file", file=str(path))
+        if path.is_dir():
+            raise CaseError("is a directory, not a case file", file=str(path))
+        if not path.is_file():  # a FIFO or a device would block the read or never end
+            raise CaseError("not a regular file", file=str(path))
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
-        raise CaseError(f"cannot read the file ({exc})", file=str(path)) from None
+        raise CaseError(f"cannot read the file ({exc})", file=str(path)[:300]) from None
     try:
         raw = yaml.load(text, Loader=_UniqueKeyLoader)  # a SafeLoader subclass
+    except RecursionError:
+        raise CaseError(
+            f"mappings and lists nested deeper than {MAX_DEPTH} levels", file=str(path)
+        ) from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
@@ -353,6 +379,7 @@ def read_yaml(path: str | Path) -> dict:
         raise CaseError("the file is empty", file=str(path))
     if not isinstance(raw, dict):
         raise CaseError("the top level must be a mapping of keys", file=str(path))
+    _check_nesting(raw, str(path))
     return raw
 
 

@@ -262,7 +262,9 @@ class Time:
     rtol: float = field_(1e-8, gt=0, lt=1)
     atol: float = field_(1e-12, gt=0)
     max_step: float | None = field_(None, gt=0)
-    max_steps: int = field_(100000, ge=1, doc="max internal steps between two output times")
+    max_steps: int = field_(
+        100000, ge=1, le=2**31 - 1, doc="max internal steps between two output times (a C int)"
+    )
     max_order: int | None = field_(
         None, ge=1, le=5, doc="max BDF order (default: gap 3, uniform 5; BDF4/5 are not A-stable)"
     )

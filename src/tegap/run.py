@@ -159,6 +159,7 @@ def run_case(
     stats.setdefault("wall_time_s", time.perf_counter() - t0)
     final = Final(final.final, final.energy, stats, final.extra)
     analysis = run_analysis(case, recorder.frames) if recorder.frames else {}
+    _report_analyses(case.name, analysis)
     writer.summary_extra["analysis"] = analysis
     writer.summary_extra["solver"] = kind
     for key, value in final.extra.items():
@@ -168,6 +169,18 @@ def run_case(
     if want_plots:
         _plot(out, recorder.frames)
     return writer.summary
+
+
+def _report_analyses(name: str, analysis: dict) -> None:
+    """An analysis that failed ('error') or does not apply ('reason') is said on stderr too, not only
+    in summary.json (QA 7c: a 2-point window, no interface, a profile that does not decay all
+    printed 'ok')."""
+    for key, entry in analysis.items():
+        if not isinstance(entry, dict):
+            continue
+        for kind in ("error", "reason"):
+            if entry.get(kind):
+                log.warning("%s: analysis.%s: %s", name, key, entry[kind])
 
 
 def already_finished(case: Case, out: str | Path) -> dict | None:

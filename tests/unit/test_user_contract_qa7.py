@@ -286,3 +286,38 @@ def test_mobile_density_keys_on_a_frozen_density_are_refused(tmp_path):
     resolved = tmp_path / "resolved.yaml"
     resolved.write_text(r.stdout)
     assert _tegap("check", str(resolved)).returncode == 0
+
+
+def test_wave_analysis_without_inertia_is_bad_input(tmp_path):
+    """QA 7c: shear-wave.yaml with rho = 0 reported decay_length 11.7 and phase_speed 1.5e15 (r²
+    0.99): the log fit of the linear profile v = V(t)·y/L. Without inertia nothing travels."""
+    import shutil
+    from pathlib import Path
+
+    case = Path(__file__).parents[2] / "cases" / "gap" / "shear-wave.yaml"
+    shutil.copy(case, tmp_path / "w.yaml")
+    r = _tegap(
+        "check", str(tmp_path / "w.yaml"), "--set", "material.rho=0", "--set", "material.eta=0.1"
+    )
+    assert r.returncode == 2 and "analysis.wave" in r.stderr and "rho = 0" in r.stderr
+
+
+def test_a_uniform_form_case_sent_to_the_gap_by_auto_is_noted(tmp_path):
+    """QA 7c: a uniform-form case with a profile analysis ran on L = 1, 16 elements and reported
+    band_width.d = 1.0 in those units; only `check`'s 'solver chosen: gap' hinted at it."""
+    path = _base_yaml(tmp_path, "analysis: {band_width: {}}\n")
+    r = _tegap("check", path)
+    assert r.returncode == 0 and "# solver chosen: gap" in r.stdout
+    assert "runs on the gap solver on L = 1 with 16 P1 elements" in r.stdout
+    assert "analysis.band_width (a profile analysis)" in r.stdout
+
+
+def test_an_analysis_that_failed_is_said_on_stderr(tmp_path, caplog):
+    """An analysis entry {"error": …} was in summary.json only, the run printing 'ok'."""
+    import logging
+
+    from tegap.run import _report_analyses
+
+    with caplog.at_level(logging.WARNING, logger="tegap.run"):
+        _report_analyses("c", {"decay_length": {"error": "need at least 3 points"}, "x": 1.0})
+    assert "c: analysis.decay_length: need at least 3 points" in caplog.text

@@ -601,6 +601,15 @@ def case_notes(case: s.Case) -> list[str]:
             f"material.rho = {m.rho:g} has no effect in uniform shear (homogeneous flow: ∂σ/∂y = 0, "
             "no inertia); give a gap: section to resolve inertia across a gap"
         )
+    if case.solver == "auto" and case.gap is None and case.flow_curve is None:
+        blockers = uniform_blockers(case)
+        if blockers:
+            notes.append(
+                "a uniform-form case (no gap: section) that varies in y runs on the gap solver "
+                f"on L = {UNIFORM_GAP_L:g} with {UNIFORM_GAP_ELEMENTS} P1 elements, drive.value "
+                f"as γ̇ (V = 2γ̇L), because of {', '.join(blockers)}; give a gap: section to choose "
+                "the gap and its mesh"
+            )
     d = case.drive
     at_rest = d.control == "rate" and d.value == 0 and d.protocol is None and not d.initial_value
     if _theta_zero_fixed_point(case) and not (at_rest and d.oscillation is None):
@@ -623,6 +632,15 @@ def _check_analysis_needs(case: s.Case) -> None:
                 path=f"analysis.{name}",
                 allowed="drive.oscillation: {amplitude, omega, ...}, or no " + f"analysis.{name}",
             )
+    m = case.material
+    if an.wave is not None and m.rho == 0 and m.strain_diffusion == 0:
+        raise CaseError(
+            "analysis.wave fits a travelling shear wave, but with rho = 0 (quasi-static momentum, "
+            "σ uniform across the gap) and no strain diffusion nothing travels: v(y) follows the "
+            "wall at once (QA 7c: a 'phase speed' of 1.5e15 was reported)",
+            path="analysis.wave",
+            allowed="material.rho > 0 (S4, Eq. (62)), or no analysis.wave",
+        )
     osc = case.drive.oscillation
     if osc is not None and (an.wave is not None or an.moduli is not None):
         period = 2.0 * math.pi / osc.omega

@@ -51,6 +51,8 @@ def test_solver_uniform_refusal_names_what_varies():
 @pytest.mark.parametrize("name", ["wave", "moduli"])
 def test_frequency_analyses_need_an_oscillating_drive(name):
     raw = {**copy.deepcopy(GAP if name == "wave" else BASE), "analysis": {name: {}}}
+    if name == "wave":
+        raw["material"]["rho"] = 1.0  # a wave needs inertia too
     with pytest.raises(CaseError) as err:
         case_from_dict(raw)
     assert err.value.path == f"analysis.{name}" and "oscillation" in str(err.value)
@@ -412,6 +414,8 @@ def _osc_gap(**analysis):
     raw["drive"] = {"control": "rate", "oscillation": {"amplitude": 0.1, "omega": 1.0}}
     raw["time"] = {"t_end": 20.0}
     raw["analysis"] = analysis
+    if "wave" in analysis:
+        raw["material"]["rho"] = 1.0  # a wave needs inertia (checked before the window)
     return raw
 
 

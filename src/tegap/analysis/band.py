@@ -60,18 +60,66 @@ def _wall_velocity(frame: Frame) -> float:
     return float("nan")
 
 
-def band_width(frame: Frame, threshold: float = 0.5) -> dict[str, Any]:
-    """Width of the band around the maximum of |γ̇| (MODEL.md S1).
+def _regions(above: np.ndarray) -> list[tuple[int, int]]:
+    """(first, last) node index of every maximal run of True in `above`."""
+    edges = np.diff(np.concatenate(([0], above.astype(int), [0])))
+    starts = np.nonzero(edges == 1)[0]
+    ends = np.nonzero(edges == -1)[0] - 1
+    return [(int(a), int(b)) for a, b in zip(starts, ends)]
 
-    The band is the connected region around argmax|γ̇| with |γ̇| ≥ threshold·max|γ̇| (default half-maximum);
-    each edge is the linearly interpolated crossing between nodes, or the wall when the band touches it.
+
+def _edges(
+    y: np.ndarray, g: np.ndarray, lo: int, hi: int, level: float
+) -> tuple[float, float, bool, bool]:
+    """(y_lo, y_hi, lower edge interior, upper edge interior) of the run of nodes lo..hi above level."""
+    n = y.size
+    lower_int, upper_int = lo > 0, hi < n - 1
+    y_lo = _crossing(y, g, lo - 1, lo, level) if lower_int else float(y[0])
+    y_hi = _crossing(y, g, hi + 1, hi, level) if upper_int else float(y[-1])
+    return y_lo, y_hi, lower_int, upper_int
+
+
+def _core_mean(y: np.ndarray, g: np.ndarray, parts: list[tuple[float, float, bool, bool]]) -> float:
+    """Length-weighted mean of g over the cores of `parts` (y_a, y_b, a interior, b interior); nan if none."""
+    if not parts:
+        return float("nan")
+    cores = [_core(a, b, ia, ib) for a, b, ia, ib in parts]
+    lengths = np.array([q - p for p, q in cores])
+    means = np.array([_mean_over(y, g, p, q) for p, q in cores])
+    if np.sum(lengths) > 0:
+        return float(np.sum(lengths * means) / np.sum(lengths))
+    return float(means.mean())
+
+
+def _solids(
+    y: np.ndarray, bands: list[tuple[float, float, bool, bool]]
+) -> list[tuple[float, float, bool, bool]]:
+    """The regions outside every band, with their interior (band-facing) ends marked."""
+    out = []
+    prev, prev_int = float(y[0]), False
+    for a, b, ia, _ib in bands:
+        if ia:
+            out.append((prev, a, prev_int, True))
+        prev, prev_int = b, True
+    if bands and bands[-1][3]:
+        out.append((prev, float(y[-1]), True, False))
+    return out
+
+
+def band_width(frame: Frame, threshold: float = 0.5) -> dict[str, Any]:
+    """Total width of the shear bands, the regions with |γ̇| ≥ threshold·max|γ̇| (MODEL.md S1).
+
+    Every maximal region above the threshold (default half-maximum) is a band; each edge is the linearly
+    interpolated crossing between nodes, or the wall when the band touches it. The lever rule
+    ∫₀ᴸ γ̇ dy = V/2 holds for the total width, so `d` is the sum over all bands.
     Returns (plain floats, None where undefined):
-      d: y_hi − y_lo;  band: [y_lo, y_hi];  y_interface: list of the interior edges (0, 1 or 2);
-      gamma_dot_band: mean |γ̇| over the band core (the band minus 25% of its extent next to each
-      interior edge);  gamma_dot_solid: the same over the solid cores (None when the band fills the gap);
-      sigma: the wall stress (scalars `wall_stress`, else σ at y = L);
+      d: Σ (y_hi − y_lo) over the bands;  bands: [[y_lo, y_hi], ...];  band: the band around argmax|γ̇|
+      (compatibility);  y_interface: the interior edges of `band`;  interfaces: all interior edges;
+      gamma_dot_band: mean |γ̇| over the band cores (each band minus 25% of its extent next to each
+      interior edge);  gamma_dot_solid: the same over the solid cores, the regions outside all bands
+      (None when the bands fill the gap);  sigma: the wall stress (scalars `wall_stress`, else σ at y = L);
       d_lever: (V/2 − γ̇_S L)/(γ̇_B − γ̇_S), from ∫γ̇ dy = V/2 with V the wall velocity (`wall_velocity`,
-      else v(L) − v(0));  n_bands: number of disjoint regions above the threshold.
+      else v(L) − v(0));  n_bands: number of bands.
     Raises AnalysisError for a profile with max|γ̇| = 0 or non-finite values.
     """
     if not 0.0 < threshold < 1.0:
@@ -79,58 +127,33 @@ def band_width(frame: Frame, threshold: float = 0.5) -> dict[str, Any]:
     y, g = profile(frame, "gamma_dot")
     g = np.abs(g)
     gmax = float(np.max(g))
+    L = float(frame.y_nodes[-1] - frame.y_nodes[0])  # type: ignore[index]
     if not gmax > 0:
         raise AnalysisError("γ̇ vanishes everywhere: no band")
     level = threshold * gmax
-    above = g >= level
-    n = y.size
     i0 = int(np.argmax(g))
-    lo, hi = i0, i0
-    while lo > 0 and above[lo - 1]:
-        lo -= 1
-    while hi < n - 1 and above[hi + 1]:
-        hi += 1
-    lower_int, upper_int = lo > 0, hi < n - 1
-    y_lo = _crossing(y, g, lo - 1, lo, level) if lower_int else float(y[0])
-    y_hi = _crossing(y, g, hi + 1, hi, level) if upper_int else float(y[-1])
-    n_bands = int(np.count_nonzero(np.diff(above.astype(int)) == 1) + (1 if above[0] else 0))
+    bands = [_edges(y, g, lo, hi, level) for lo, hi in _regions(g >= level)]
+    main = next(b for (lo, hi), b in zip(_regions(g >= level), bands) if lo <= i0 <= hi)
+    solids = _solids(y, bands)
+    g_band = _core_mean(y, g, bands)
+    g_solid = _core_mean(y, g, solids)
 
-    a, b = _core(y_lo, y_hi, lower_int, upper_int)
-    g_band = _mean_over(y, g, a, b)
-    # solid cores: [y0, y_lo] (interface at its upper end) and [y_hi, yL] (interface at its lower end)
-    parts = []
-    if lower_int:
-        parts.append(_core(float(y[0]), y_lo, False, True))
-    if upper_int:
-        parts.append(_core(y_hi, float(y[-1]), True, False))
-    if parts:
-        lengths = np.array([q - p for p, q in parts])
-        means = np.array([_mean_over(y, g, p, q) for p, q in parts])
-        g_solid = (
-            float(np.sum(lengths * means) / np.sum(lengths))
-            if np.sum(lengths) > 0
-            else float(means.mean())
-        )
-    else:
-        g_solid = float("nan")
-
-    L = float(frame.y_nodes[-1] - frame.y_nodes[0])  # type: ignore[index]
     V = abs(_wall_velocity(frame))
     d_lever = float("nan")
-    if parts and np.isfinite(V) and g_band > g_solid:
+    if solids and np.isfinite(V) and g_band > g_solid:
         d_lever = (0.5 * V - g_solid * L) / (g_band - g_solid)
-    interfaces = [x for x, inner in ((y_lo, lower_int), (y_hi, upper_int)) if inner]
-    return clean(
-        {
-            "d": y_hi - y_lo,
-            "gamma_dot_band": g_band,
-            "sigma": _wall_stress(frame),
-            "d_lever": d_lever,
-            "y_interface": interfaces,
-            "band": [y_lo, y_hi],
-            "gamma_dot_solid": g_solid,
-            "gamma_dot_max": gmax,
-            "threshold": threshold,
-            "n_bands": n_bands,
-        }
-    )
+    out = {
+        "d": float(sum(b - a for a, b, _, _ in bands)),
+        "gamma_dot_band": g_band,
+        "sigma": _wall_stress(frame),
+        "d_lever": d_lever,
+        "y_interface": [x for x, inner in ((main[0], main[2]), (main[1], main[3])) if inner],
+        "interfaces": [x for a, b, ia, ib in bands for x, i in ((a, ia), (b, ib)) if i],
+        "band": [main[0], main[1]],
+        "bands": [[a, b] for a, b, _, _ in bands],
+        "gamma_dot_solid": g_solid,
+        "gamma_dot_max": gmax,
+        "threshold": threshold,
+        "n_bands": len(bands),
+    }
+    return clean(out)

@@ -101,8 +101,6 @@ def test_band_fills_gap():
 def test_degenerate_profiles_raise_analysis_error():
     y = np.linspace(0, 1, 11)
     with pytest.raises(AnalysisError):
-        band_width(_frame(y, np.zeros(11)))
-    with pytest.raises(AnalysisError):
         band_width(_frame(y, np.full(11, np.nan)))
     with pytest.raises(AnalysisError):
         band_width(Frame(t=0.0, scalars={"gamma_dot": 1.0}))

@@ -76,7 +76,7 @@ def test_dispatch_errors_do_not_raise():
     flat = Frame(t=1.0, scalars={}, y_nodes=y, point_data={"gamma_dot": np.zeros(11)})
     case = _case(Analysis(band_width=BandWidth(), wave=Wave(), moduli=Moduli()))
     out = run_analysis(case, [flat])
-    assert "error" in out["band_width"]
+    assert out["band_width"]["d"] is None and "no flow" in out["band_width"]["reason"]
     assert "oscillation" in out["wave"]["error"]
     assert "error" in out["moduli"]
     assert "error" in run_analysis(case, [])["band_width"]

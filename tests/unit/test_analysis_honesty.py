@@ -55,3 +55,57 @@ def test_band_and_mid_gap_band_keep_the_maximum_as_band():
     assert res["gamma_dot_solid"] == pytest.approx(gS, rel=1e-9)
     # γ̇_B: core-length weighted mean, cores 5 (mid band, both edges interior) and 7.5 (wall band)
     assert res["gamma_dot_band"] == pytest.approx((5.0 * g1 + 7.5 * g2) / 12.5, rel=1e-3)
+
+
+# --- band_width: no band ---------------------------------------------------------------------
+
+
+def test_rest_under_stress_is_no_flow_with_a_reason():
+    # at rest under σ = 0.04 (η = 0.02: viscous rate scale 2): max|γ̇| ~ 1e-14 is round-off
+    y = np.linspace(0.0, 100.0, 101)
+    gd = 1e-14 * np.abs(np.sin(0.3 * y)) + 1e-19
+    res = band_width(_gap(y, gd, V=-1.5e-13, sigma=0.04), eta=0.02, rtol=1e-7)
+    assert res["d"] is None and res["d_lever"] is None and res["gamma_dot_band"] is None
+    assert res["reason"].startswith("no flow: max|γ̇|")
+    assert "round-off of the drive's rate" in res["reason"]
+    assert res["sigma"] == 0.04 and res["n_bands"] == 0
+
+
+def test_zero_rate_is_no_flow_with_a_reason():
+    y = np.linspace(0.0, 1.0, 11)
+    res = band_width(_gap(y, np.zeros(11)))
+    assert res["d"] is None and "no flow" in res["reason"]
+
+
+def test_slow_but_resolved_flow_is_a_band():
+    # rate control V = 40 over L = 100 (scale V/2L = 0.2), rtol 1e-7: a band at 1e-5 is resolved
+    y = np.linspace(0.0, 100.0, 1001)
+    gd = np.where(y > 70.0, 1e-5, 1e-9)
+    res = band_width(_gap(y, gd, V=40.0), eta=0.02, rtol=1e-7)
+    assert res["d"] == pytest.approx(30.0, abs=0.1)
+    assert "reason" not in res and "homogeneous" not in res
+
+
+def test_band_filling_the_gap_is_homogeneous():
+    y = np.linspace(0.0, 100.0, 101)
+    res = band_width(_gap(y, np.full(101, 0.2), V=40.0, sigma=0.0042), eta=0.02)
+    assert res["d"] == pytest.approx(100.0)  # kept
+    assert res["homogeneous"] is True
+    assert "homogeneous" in res["warning"]
+
+
+def test_low_contrast_band_is_homogeneous():
+    # threshold 0.99 on a 2 % ramp: a "band" at 0.2037 next to a "solid" at 0.1998
+    y = np.linspace(0.0, 100.0, 1001)
+    gd = 0.1998 + (0.2037 - 0.1998) * np.clip((y - 94.0) / 2.0, 0.0, 1.0)
+    res = band_width(_gap(y, gd, V=40.0), threshold=0.99, eta=0.02)
+    assert res["gamma_dot_band"] / res["gamma_dot_solid"] < 1.02
+    assert res["homogeneous"] is True
+    assert "factor 1.02 < 2" in res["warning"]
+
+
+def test_contrasted_band_is_not_flagged():
+    y = np.linspace(0.0, 100.0, 1001)
+    gd = np.where(y > 67.7, 0.62, 7e-8)
+    res = band_width(_gap(y, gd, V=40.0, sigma=0.12), eta=0.02, rtol=1e-6)
+    assert "homogeneous" not in res and "warning" not in res and "reason" not in res

@@ -6,12 +6,15 @@ obeys the lever rule γ̇_B d + γ̇_S (L − d) = V/2, i.e. d = V/(2γ̇_F) for
 
 from __future__ import annotations
 
+import logging
 from typing import Any
 
 import numpy as np
 
 from tegap.analysis._common import AnalysisError, clean, profile, trapezoid
 from tegap.results import Frame
+
+log = logging.getLogger(__name__)
 
 CORE_MARGIN = (
     0.25  # the core of a region leaves out this fraction of its extent next to an interface
@@ -106,7 +109,44 @@ def _solids(
     return out
 
 
-def band_width(frame: Frame, threshold: float = 0.5) -> dict[str, Any]:
+def _rate_scale(frame: Frame, L: float, eta: float | None) -> float:
+    """The drive's rate scale: max(|V|/(2L), |σ_wall|/η) (the mean rate of the wall velocity, and the rate a
+    viscous flow under the wall stress would have); nan when the frame records neither."""
+    cands = [abs(_wall_velocity(frame)) / (2.0 * L)]
+    if eta is not None and eta > 0:
+        cands.append(abs(_wall_stress(frame)) / eta)
+    cands = [c for c in cands if np.isfinite(c)]
+    return max(cands) if cands else float("nan")
+
+
+def _no_flow(frame: Frame, threshold: float, gmax: float, scale: float, rtol: float) -> dict:
+    """The null result (keys kept, d None, "reason") of a gap at rest."""
+    reason = (
+        f"no flow: max|γ̇| = {gmax:.3g} is round-off of the drive's rate "
+        f"(below rtol·scale = {rtol:.3g}·{scale:.3g})"
+    )
+    log.info("band_width: %s", reason)
+    return clean(
+        {
+            "d": None,
+            "gamma_dot_band": None,
+            "sigma": _wall_stress(frame),
+            "d_lever": None,
+            "y_interface": [],
+            "band": None,
+            "bands": [],
+            "gamma_dot_solid": None,
+            "gamma_dot_max": gmax,
+            "threshold": threshold,
+            "n_bands": 0,
+            "reason": reason,
+        }
+    )
+
+
+def band_width(
+    frame: Frame, threshold: float = 0.5, eta: float | None = None, rtol: float = 1e-8
+) -> dict[str, Any]:
     """Total width of the shear bands, the regions with |γ̇| ≥ threshold·max|γ̇| (MODEL.md S1).
 
     Every maximal region above the threshold (default half-maximum) is a band; each edge is the linearly
@@ -120,7 +160,14 @@ def band_width(frame: Frame, threshold: float = 0.5) -> dict[str, Any]:
       (None when the bands fill the gap);  sigma: the wall stress (scalars `wall_stress`, else σ at y = L);
       d_lever: (V/2 − γ̇_S L)/(γ̇_B − γ̇_S), from ∫γ̇ dy = V/2 with V the wall velocity (`wall_velocity`,
       else v(L) − v(0));  n_bands: number of bands.
-    Raises AnalysisError for a profile with max|γ̇| = 0 or non-finite values.
+    No flow: when max|γ̇| ≤ rtol·S, S the drive's rate scale max(|V|/(2L), |σ_wall|/η) (η given), the
+    rates are within the integrator's relative error of the drive's rate — round-off, not a flow — and
+    d is None with a "reason" (also for max|γ̇| = 0).
+    Homogeneous flow: when no solid is left (min|γ̇| ≥ threshold·max: the band fills the gap) or the band
+    is less than CONTRAST_MIN = 2 times faster than the solid (γ̇_B < 2γ̇_S: the half-maximum criterion
+    itself separates rates that differ by 2), d is kept but "homogeneous": true and a "warning" say that
+    there is no band/solid contrast.
+    Raises AnalysisError for non-finite values or a threshold outside (0, 1).
     """
     if not 0.0 < threshold < 1.0:
         raise AnalysisError(f"threshold must lie in (0, 1), got {threshold}")
@@ -128,8 +175,9 @@ def band_width(frame: Frame, threshold: float = 0.5) -> dict[str, Any]:
     g = np.abs(g)
     gmax = float(np.max(g))
     L = float(frame.y_nodes[-1] - frame.y_nodes[0])  # type: ignore[index]
-    if not gmax > 0:
-        raise AnalysisError("γ̇ vanishes everywhere: no band")
+    scale = _rate_scale(frame, L, eta)
+    if not gmax > 0 or (np.isfinite(scale) and gmax <= rtol * scale):
+        return _no_flow(frame, threshold, gmax, scale, rtol)
     level = threshold * gmax
     i0 = int(np.argmax(g))
     bands = [_edges(y, g, lo, hi, level) for lo, hi in _regions(g >= level)]
@@ -156,4 +204,26 @@ def band_width(frame: Frame, threshold: float = 0.5) -> dict[str, Any]:
         "threshold": threshold,
         "n_bands": len(bands),
     }
+    out.update(_homogeneity(g, level, g_band, g_solid))
     return clean(out)
+
+
+CONTRAST_MIN = 2.0  # a band must flow at least this many times faster than the solid
+
+
+def _homogeneity(g: np.ndarray, level: float, g_band: float, g_solid: float) -> dict[str, Any]:
+    """{"homogeneous": True, "warning"} when there is no band/solid contrast (see `band_width`)."""
+    if float(np.min(g)) >= level:
+        msg = (
+            f"the flow is homogeneous: |γ̇| ≥ threshold·max everywhere (min {float(np.min(g)):.4g}, "
+            f"max {float(np.max(g)):.4g}): the band fills the gap, no band/solid contrast"
+        )
+    elif g_band < CONTRAST_MIN * g_solid:
+        msg = (
+            f"the flow is homogeneous: band rate {g_band:.4g} and solid rate {g_solid:.4g} differ by "
+            f"a factor {g_band / g_solid:.4g} < {CONTRAST_MIN:g}: no band/solid contrast"
+        )
+    else:
+        return {}
+    log.warning("band_width: %s", msg)
+    return {"homogeneous": True, "warning": msg}

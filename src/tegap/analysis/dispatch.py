@@ -29,6 +29,18 @@ def _omega(case: Any) -> float:
     return float(osc.omega)
 
 
+def _eta(case: Any) -> float | None:
+    """The viscosity η of the case's material (None when absent)."""
+    eta = getattr(getattr(case, "material", None), "eta", None)
+    return float(eta) if isinstance(eta, (int, float)) else None
+
+
+def _rtol(case: Any) -> float:
+    """The integrator's relative tolerance time.rtol (schema default 1e-8 when absent)."""
+    rtol = getattr(getattr(case, "time", None), "rtol", None)
+    return float(rtol) if isinstance(rtol, (int, float)) else 1e-8
+
+
 def _config_interface(case: Any) -> float | None:
     """Interface of a frozen step/tanh density profile (its y0); None otherwise."""
     dens = getattr(case.material, "density", None)
@@ -78,7 +90,11 @@ def run_analysis(case: Any, frames: Sequence[Frame]) -> dict[str, Any]:
 
     if spec.band_width is not None:
         bw = spec.band_width
-        out["band_width"] = _guard(lambda: band_width(need_last(), threshold=bw.threshold))
+        out["band_width"] = _guard(
+            lambda: band_width(
+                need_last(), threshold=bw.threshold, eta=_eta(case), rtol=_rtol(case)
+            )
+        )
     if spec.decay_length is not None:
         dl = spec.decay_length
         iface = dl.interface if dl.interface is not None else _config_interface(case)

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tegap.analysis import band_width
+from tegap.analysis import band_width, decay_length
 from tegap.results import Frame
 
 
@@ -109,3 +109,41 @@ def test_contrasted_band_is_not_flagged():
     gd = np.where(y > 67.7, 0.62, 7e-8)
     res = band_width(_gap(y, gd, V=40.0, sigma=0.12), eta=0.02, rtol=1e-6)
     assert "homogeneous" not in res and "warning" not in res and "reason" not in res
+
+
+# --- decay_length ----------------------------------------------------------------------------
+
+
+def _tm(y, T):
+    return Frame(t=1.0, scalars={}, y_nodes=y, point_data={"T_m": T})
+
+
+def test_constant_field_has_no_decay_length():
+    # T_m = 0.5 with a 1e-12 tilt (round-off): the old fit gave a length ~ 1e13
+    y = np.linspace(0.0, 100.0, 201)
+    T = 0.5 * (1.0 - 1e-12 * (50.0 - y))
+    res = decay_length(_tm(y, T), side="lower", interface=50.0)
+    assert res["length"] is None
+    assert "constant" in res["reason"] and "does not decay" in res["reason"]
+    assert res["fit_window"] == [0.0, 25.0] and res["field"] == "T_m"
+
+
+def test_symmetric_dip_is_not_exponential_warning():
+    # the window s ∈ [0, 15] from y_i = 10 reaches the second interface at y = 30:
+    # T = e^{−(y−10)/2} + e^{−(30−y)/2} is a cosh, not an exponential
+    y = np.linspace(10.0, 30.0, 401)
+    T = np.exp(-(y - 10.0) / 2.0) + np.exp(-(30.0 - y) / 2.0)
+    res = decay_length(_tm(y, T), side="upper", interface=10.0, window=(0.0, 15.0))
+    assert res["r2"] < 0.99
+    assert res["length"] is not None
+    assert f"r2 = {res['r2']:.4g}" in res["warning"] and "not exponential" in res["warning"]
+
+
+def test_exponential_has_no_warning_and_small_variation_still_fits():
+    # a genuine decay with a 1e-4 relative variation over the window: fitted, no warning
+    y = np.linspace(0.0, 100.0, 1001)
+    ell = 2e5
+    T = np.exp(-(80.0 - y) / ell)
+    res = decay_length(_tm(y, T), side="lower", interface=80.0, window=(0.0, 20.0))
+    assert res["length"] == pytest.approx(ell, rel=1e-6)
+    assert "warning" not in res and "reason" not in res

@@ -6,6 +6,7 @@ s the distance from the interface into the solid.
 
 from __future__ import annotations
 
+import logging
 from typing import Any
 
 import numpy as np
@@ -18,6 +19,13 @@ from tegap.analysis._common import (
     profile,
 )
 from tegap.results import Frame
+
+log = logging.getLogger(__name__)
+
+FLAT_REL = (
+    1e-6  # relative variation (max − min)/max over the window at or below which a field is constant
+)
+R2_MIN = 0.99  # a log-linear fit below this r² does not describe an exponential profile
 
 
 def density_interface(frame: Frame) -> float | None:
@@ -75,7 +83,11 @@ def decay_length(
     interior edge of the half-maximum γ̇ band. `side`: "lower" (y < y_i), "upper" (y > y_i) or "auto" (the
     side where the field's mean over the window is smaller: the solid).
     Returns {"length", "field", "fit_window" [a, b], "r2" (of the log fit), "interface", "side", "n_points"}.
-    Raises AnalysisError for a profile that does not decay (slope ≥ 0) or too few points.
+    A field whose relative variation (max − min)/max over the window is ≤ FLAT_REL = 1e-6 is constant: it
+    does not decay (a length ≥ window/1e-6 says nothing but the solver's tolerance), so "length" is None
+    with a "reason". A fit with r² < R2_MIN = 0.99 keeps the length but adds a "warning": the profile in
+    the window is not the exponential of Eq. (cr1) (e.g. the default window crosses a second interface).
+    Raises AnalysisError for a profile that rises away from the interface (slope ≥ 0) or too few points.
     """
     y, f = profile(frame, field)
     f = np.abs(f)
@@ -124,6 +136,9 @@ def decay_length(
     ok = positive_for_log(fv)
     s, fv = s[ok], fv[ok]
     slope, _, r2 = linear_fit(s, np.log(fv))
+    variation = _relative_variation(fv)
+    if variation <= FLAT_REL:
+        return _flat(field, win, r2, y_i, side_used, s.size, variation)
     if not slope < 0:
         raise AnalysisError(f"{field} does not decay away from the interface (slope {slope:.3g})")
     out = {
@@ -135,10 +150,48 @@ def decay_length(
         "side": side_used,
         "n_points": int(s.size),
     }
+    warnings = []
     if window is not None and float(window[1]) > win[1]:
         out["window_requested"] = [float(window[0]), float(window[1])]
-        out["warning"] = (
+        warnings.append(
             f"the window reaches past the {side_used} wall ({win[1]:g} from the interface): "
             "fitted up to the wall, where the zero-flux layer bends the profile"
         )
+    if r2 < R2_MIN:
+        warnings.append(
+            f"r2 = {r2:.4g} < {R2_MIN:g}: the profile in the window [{win[0]:g}, {win[1]:g}] is not "
+            "exponential (a second interface or the wall layer inside it?); the length is doubtful"
+        )
+    if warnings:
+        out["warning"] = "; ".join(warnings)
+        log.warning("decay_length: %s", out["warning"])
     return clean(out)
+
+
+def _relative_variation(fv: np.ndarray) -> float:
+    """(max − min)/max of the fitted |field| values (0 for a constant profile)."""
+    top = float(np.max(fv))
+    return (top - float(np.min(fv))) / top if top > 0 else 0.0
+
+
+def _flat(
+    field: str, win: tuple[float, float], r2: float, y_i: float, side: str, n: int, var: float
+) -> dict[str, Any]:
+    """The null result of a profile that does not vary over the window (keys kept, "reason")."""
+    reason = (
+        f"{field} is constant over the window (relative variation {var:.3g} ≤ {FLAT_REL:g}): "
+        "it does not decay, the fitted length would be the inverse of round-off"
+    )
+    log.info("decay_length: %s", reason)
+    return clean(
+        {
+            "length": None,
+            "field": field,
+            "fit_window": [win[0], win[1]],
+            "r2": r2,
+            "interface": y_i,
+            "side": side,
+            "n_points": int(n),
+            "reason": reason,
+        }
+    )

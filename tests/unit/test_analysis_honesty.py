@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tegap.analysis import band_width, decay_length
+from tegap.analysis import band_width, decay_length, wave
 from tegap.results import Frame
 
 
@@ -147,3 +147,65 @@ def test_exponential_has_no_warning_and_small_variation_still_fits():
     res = decay_length(_tm(y, T), side="lower", interface=80.0, window=(0.0, 20.0))
     assert res["length"] == pytest.approx(ell, rel=1e-6)
     assert "warning" not in res and "reason" not in res
+
+
+# --- wave ------------------------------------------------------------------------------------
+
+OMEGA, LW = 2.0, 16.0
+
+
+def _wave_frames(A_of_y, y, noise=0.0, periods=4):
+    """v(y, t) = Re[A(y) e^{−iωt}] at 32 samples a period, plus deterministic noise of rms `noise`."""
+    t = np.linspace(0.0, periods * 2 * np.pi / OMEGA, 32 * periods + 1)
+    A = A_of_y(y)
+    rng = np.random.default_rng(7)
+    frames = []
+    for tk in t:
+        v = np.real(A * np.exp(-1j * OMEGA * tk)) + noise * rng.standard_normal(y.size)
+        frames.append(Frame(t=float(tk), scalars={}, y_nodes=y, point_data={"v": v}))
+    return frames
+
+
+def _damped(ell, q_re, a0=0.01):
+    return lambda y: a0 * np.exp(-(LW - y) / ell) * np.exp(1j * q_re * (LW - y))
+
+
+def test_wave_window_in_the_noise_is_null_with_reason():
+    # overdamped: ℓ = 0.1, the true |A| over y ≤ 8 is < 1e-36; the record holds 1e-7 noise
+    y = np.linspace(0.0, LW, 241)
+    frames = _wave_frames(_damped(0.1, 4.7), y, noise=1e-7)
+    res = wave(frames, OMEGA, window=(0.0, 8.0), rtol=1e-6)
+    assert res["decay_length"] is None and res["phase_speed"] is None
+    assert "noise floor" in res["reason"]
+    assert res["noise_floor"] == pytest.approx(1e3 * 1e-6 * 0.01, rel=1e-4)
+
+
+def test_wave_noise_tail_is_left_out_of_the_fit():
+    # Eq. (62) telegraph values of K = 2, ρ = 1, τ = 0.05, ω = 2: q = 4.7010 + 4.2544i
+    q = complex(4.701037251739426, 4.254380241849779)
+    y = np.linspace(0.0, LW, 241)
+    frames = _wave_frames(lambda yy: 0.01 * np.exp(1j * q * (LW - yy)), y, noise=1e-7)
+    res = wave(frames, OMEGA, window=(8.0, 16.0), rtol=1e-6)
+    assert res["decay_length"] == pytest.approx(1.0 / q.imag, rel=2e-3)
+    assert res["phase_speed"] == pytest.approx(OMEGA / q.real, rel=2e-3)
+    assert res["window_fitted"][1] == LW and res["window_fitted"][0] > 13.0
+    assert "noise floor" in res["warning"]
+
+
+def test_standing_wave_warns_on_r2():
+    # A = cos(k (L − y)): a standing wave with a node at L − y = π/(2k); no travelling wave
+    y = np.linspace(0.0, LW, 321)
+    k = np.pi / 8.0
+    frames = _wave_frames(lambda yy: 0.01 * np.cos(k * (LW - yy)) + 0j, y)
+    res = wave(frames, OMEGA, window=(2.0, 14.0), rtol=1e-6)
+    assert res["amplitude_fit_r2"] < 0.99
+    assert f"amplitude_fit_r2 = {res['amplitude_fit_r2']:.4g} < 0.99" in res["warning"]
+
+
+def test_travelling_wave_has_no_warning():
+    y = np.linspace(0.0, LW, 241)
+    frames = _wave_frames(_damped(2.0, 2.0), y)
+    res = wave(frames, OMEGA, window=(8.0, 16.0), rtol=1e-6)
+    assert res["decay_length"] == pytest.approx(2.0, rel=1e-6)
+    assert res["phase_speed"] == pytest.approx(1.0, rel=1e-6)
+    assert "warning" not in res and "window_fitted" not in res

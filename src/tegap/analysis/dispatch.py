@@ -106,7 +106,14 @@ def run_analysis(case: Any, frames: Sequence[Frame]) -> dict[str, Any]:
     if spec.wave is not None:
         wv = spec.wave
         out["wave"] = _guard(
-            lambda: wave(frames, _omega(case), field=wv.field, periods=wv.periods, window=wv.window)
+            lambda: wave(
+                frames,
+                _omega(case),
+                field=wv.field,
+                periods=wv.periods,
+                window=wv.window,
+                rtol=_rtol(case),
+            )
         )
     if spec.moduli is not None:
         md = spec.moduli

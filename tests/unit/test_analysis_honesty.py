@@ -7,7 +7,19 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tegap.analysis import band_width, decay_length, wave
+from tegap.analysis import band_width, decay_length, moduli, moduli_from_rate, run_analysis, wave
+from tegap.config.schema import (
+    Analysis,
+    Case,
+    Drive,
+    Gap,
+    Material,
+    Meso,
+    Moduli,
+    Oscillation,
+    Relaxation,
+    Time,
+)
 from tegap.results import Frame
 
 
@@ -209,3 +221,108 @@ def test_travelling_wave_has_no_warning():
     assert res["decay_length"] == pytest.approx(2.0, rel=1e-6)
     assert res["phase_speed"] == pytest.approx(1.0, rel=1e-6)
     assert "warning" not in res and "window_fitted" not in res
+
+
+# --- moduli ----------------------------------------------------------------------------------
+
+W = 1.0  # ω
+
+
+def _osc(periods, n_per=64):
+    return np.linspace(0.0, periods * 2 * np.pi / W, int(periods * n_per) + 1)
+
+
+def test_moduli_warn_not_periodic_yet_with_both_periods_numbers():
+    # σ = γ₀[G′ sin + G″ cos](1 + e^{−t/20}): a start-up transient still in the window; the
+    # envelope changes by e^{−t/20}(1 − e^{−2π/20}) ≈ 0.27·e^{−t/20} ≫ 1 % from one period to the next
+    G1, G2, g0 = 50.0, 56.0, 0.7
+    t = _osc(4)
+    env = 1.0 + np.exp(-t / 20.0)
+    g = g0 * np.sin(W * t)
+    s = g0 * (G1 * np.sin(W * t) + G2 * np.cos(W * t)) * env
+    res = moduli(t, g, s, W, periods=4)
+    assert "not periodic yet" in res["warning"]
+    p = res["periodicity"]
+    assert p["rel_diff"] > 0.01
+    assert f"{p['G1_last_period']:.4g}" in res["warning"]
+    assert f"{p['G1_earlier_period']:.4g}" in res["warning"]
+
+
+def test_moduli_periodic_signal_has_no_warning_and_third_harmonic_ratio():
+    G1, G2, g0, a3 = 50.0, 56.0, 0.1, 0.2
+    t = _osc(4)
+    g = g0 * np.sin(W * t)
+    s1 = g0 * (G1 * np.sin(W * t) + G2 * np.cos(W * t))
+    I1 = g0 * np.hypot(G1, G2)
+    for ratio, warned in ((0.01, False), (a3, True)):
+        s = s1 + ratio * I1 * np.sin(3 * W * t + 0.3)
+        res = moduli(t, g, s, W, periods=4)
+        assert res["G1"] == pytest.approx(G1, rel=1e-9)
+        assert res["G2"] == pytest.approx(G2, rel=1e-9)
+        assert res["I3_I1"] == pytest.approx(ratio, rel=1e-9)
+        assert ("warning" in res) is warned
+        if warned:
+            assert "I3/I1 = 0.2 > 0.05: nonlinear response" in res["warning"]
+
+
+def test_moduli_floor_to_whole_periods():
+    # a strong 3rd harmonic leaks into the first over 3.3 periods; over 3 whole periods it does not
+    G1, G2, g0 = 17.5, 29.9, 2.0
+    t = _osc(20)
+    rate = g0 * W * np.cos(W * t)
+    s = g0 * (G1 * np.sin(W * t) + G2 * np.cos(W * t)) + 8.0 * np.sin(3 * W * t + 1.0)
+    res = moduli_from_rate(t, rate, s, W, periods=3.3)
+    assert res["periods_used"] == 3
+    assert res["G1"] == pytest.approx(G1, rel=1e-9)
+    assert res["G2"] == pytest.approx(G2, rel=1e-9)
+    assert "3.3 periods floored to 3 whole periods" in res["warning"]
+
+
+def _gap_case():
+    mat = Material(
+        K=1.0,
+        eta=0.02,
+        relaxation=Relaxation(law="hybrid", lambda1=10.0, T0=0.05),
+        meso=Meso(r_m=1.0, D=1.0),
+    )
+    return Case(
+        name="t",
+        solver="gap",
+        material=mat,
+        drive=Drive(control="rate", oscillation=Oscillation(amplitude=1.0, omega=W)),
+        gap=Gap(L=10.0),
+        time=Time(t_end=1.0),
+        analysis=Analysis(moduli=Moduli(periods=2)),
+    )
+
+
+def _gap_frames(spread):
+    """γ̇(y, t) = γ̇₀(1 − spread·y/L) cos ωt on the nodes; V = 2∫γ̇dy; σ_wall from G′ = 0.8, G″ = 0.3."""
+    L, g0 = 10.0, 0.01
+    y = np.linspace(0.0, L, 51)
+    prof = 1.0 - spread * y / L
+    mean = float(np.mean(1.0 - spread * y / L))
+    frames = []
+    for tk in _osc(6):
+        gd = g0 * W * prof * np.cos(W * tk)
+        V = 2 * L * g0 * W * mean * np.cos(W * tk)
+        sig = g0 * mean * (0.8 * np.sin(W * tk) + 0.3 * np.cos(W * tk))
+        frames.append(
+            Frame(
+                t=float(tk),
+                scalars={"wall_velocity": V, "wall_stress": sig},
+                y_nodes=y,
+                point_data={"gamma_dot": gd},
+            )
+        )
+    return frames
+
+
+def test_gap_moduli_warn_when_the_shear_is_not_homogeneous():
+    out = run_analysis(_gap_case(), _gap_frames(0.5))["moduli"]
+    assert out["gamma_dot_amplitude_spread"] == pytest.approx(0.5, rel=1e-9)
+    assert "not homogeneous across the gap" in out["warning"]
+    out_h = run_analysis(_gap_case(), _gap_frames(0.0))["moduli"]
+    assert out_h["gamma_dot_amplitude_spread"] == pytest.approx(0.0, abs=1e-9)
+    assert "warning" not in out_h
+    assert out_h["G1"] == pytest.approx(0.8, rel=1e-9)

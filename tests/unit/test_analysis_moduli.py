@@ -63,4 +63,4 @@ def test_a_record_shorter_than_the_periods_asked_says_so():
         s = 2.4 * g + 1.7 / omega * np.gradient(g, t, edge_order=2)
         out = moduli(t, g, s, omega, periods=4.0)
         assert ("warning" in out) is warned
-        assert out["periods_used"] == pytest.approx(min(periods_recorded, 4.0))
+        assert out["periods_used"] == math.floor(min(periods_recorded, 4.0))  # whole periods

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -11,8 +12,10 @@ from tegap.analysis._common import AnalysisError
 from tegap.analysis.band import band_width
 from tegap.analysis.decay import decay_length
 from tegap.analysis.moduli import moduli_from_rate
-from tegap.analysis.wave import wave
+from tegap.analysis.wave import lock_in, wave
 from tegap.results import Frame
+
+log = logging.getLogger(__name__)
 
 
 def _guard(fn: Callable[[], dict[str, Any]]) -> dict[str, Any]:
@@ -71,6 +74,41 @@ def _rate_stress(case: Any, frames: Sequence[Frame]) -> tuple[np.ndarray, np.nda
     raise AnalysisError("frames carry neither (gamma_dot, sigma) nor (wall_velocity, wall_stress)")
 
 
+GAP_RATE_SPREAD = 0.10  # relative spread of the γ̇ oscillation amplitude across the gap
+
+
+def _with_gap_homogeneity(
+    res: dict[str, Any], frames: Sequence[Frame], omega: float, periods: float
+) -> dict[str, Any]:
+    """Add "gamma_dot_amplitude_spread" and a warning when the γ̇ oscillation is not homogeneous.
+
+    On the gap the moduli use the mean rate V/(2L); that is the local rate only if the shear is
+    homogeneous. The lock-in amplitude |γ̇̂(y)| at ω of the frames' nodal γ̇ gives the spread
+    (max − min)/max across the gap; above GAP_RATE_SPREAD = 10 % G′, G″ are apparent moduli of the gap
+    (inertia or banding), not the material's Eq. (50) values. Frames without nodal γ̇: unchanged."""
+    if not frames or frames[-1].y_nodes is None or "gamma_dot" not in frames[-1].point_data:
+        return res
+    try:
+        _, A = lock_in(frames, omega, "gamma_dot", periods)
+    except AnalysisError:
+        return res
+    amp = np.abs(A)
+    top = float(np.max(amp))
+    if not top > 0:
+        return res
+    spread = (top - float(np.min(amp))) / top
+    out = {**res, "gamma_dot_amplitude_spread": spread}
+    if spread > GAP_RATE_SPREAD:
+        msg = (
+            f"the shear is not homogeneous across the gap: the γ̇ oscillation amplitude ranges "
+            f"{float(np.min(amp)):.3g}–{top:.3g} ({100 * spread:.3g} % > {100 * GAP_RATE_SPREAD:g} %), "
+            "so the strain from V/(2L) is not the local strain: G′, G″ are apparent moduli of the gap"
+        )
+        log.warning("moduli: %s", msg)
+        out["warning"] = f"{res['warning']}; {msg}" if "warning" in res else msg
+    return out
+
+
 def run_analysis(case: Any, frames: Sequence[Frame]) -> dict[str, Any]:
     """Measure what `case.analysis` asks for (sections that are None are skipped).
 
@@ -121,7 +159,8 @@ def run_analysis(case: Any, frames: Sequence[Frame]) -> dict[str, Any]:
         def _mod() -> dict[str, Any]:
             need_last()
             t, rate, stress = _rate_stress(case, frames)
-            return moduli_from_rate(t, rate, stress, _omega(case), periods=md.periods)
+            res = moduli_from_rate(t, rate, stress, _omega(case), periods=md.periods)
+            return _with_gap_homogeneity(res, frames, _omega(case), res["periods_used"])
 
         out["moduli"] = _guard(_mod)
     return out

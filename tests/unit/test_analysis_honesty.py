@@ -326,3 +326,26 @@ def test_gap_moduli_warn_when_the_shear_is_not_homogeneous():
     assert out_h["gamma_dot_amplitude_spread"] == pytest.approx(0.0, abs=1e-9)
     assert "warning" not in out_h
     assert out_h["G1"] == pytest.approx(0.8, rel=1e-9)
+
+
+# --- flow curve: decreasing branch -----------------------------------------------------------
+
+
+def test_flow_curve_flags_the_decreasing_branch():
+    from tegap.uniform.flowcurve import _checks
+
+    # σ(γ̇) = γ̇/(1 + γ̇²) + 0.02 γ̇ falls where 1 − γ̇² + 0.02(1 + γ̇²)² < 0, i.e. between the roots
+    # γ̇² = (0.96 ∓ √0.84)/0.04; with both extrema among the rates the flagged points are exactly those
+    # in [lo, hi]
+    lo, hi = (np.sqrt((0.96 + sgn * np.sqrt(0.84)) / 0.04) for sgn in (-1.0, 1.0))
+    rates = np.sort(np.concatenate((np.geomspace(0.1, 20.0, 25), [lo, hi])))
+    rows = [{"gamma_dot": g, "sigma": g / (1 + g * g) + 0.02 * g} for g in rates]
+    out = _checks(rows[::-1], [0.0] * len(rows), "steady")  # the order of the rates does not matter
+    falling = out["decreasing_branch"]
+    expected = [g for g in rates if lo <= g <= hi]
+    assert falling["gamma_dot"] == pytest.approx(expected)
+    assert falling["points"] == len(expected)
+    assert falling["gamma_dot_range"] == [pytest.approx(lo), pytest.approx(hi)]
+    assert "decreasing branch" in out["warning"]
+    mono = [{"gamma_dot": g, "sigma": 0.1 + 0.02 * g} for g in rates]
+    assert "decreasing_branch" not in _checks(mono, [0.0] * len(rows), "steady")

@@ -10,7 +10,9 @@ quartic elasticity also `yield_margin` = 1 − (ε² + ε_d²)/(K₁/3K₂) (Eq.
 outside the yield circle, where the quartic energy has lost its convexity — reported in
 `extra["beyond_yield"]`, MODEL.md §2.3). The energy check is the steady balance 2σγ̇ = D_el + D_m + D_h
 (MODEL.md §2.7): a transient flow curve whose dwell is too short to reach the steady state fails it, and
-`extra["warning"]` says at which rate.
+`extra["warning"]` says at which rate. Points bounding a decreasing segment dσ/dγ̇ < 0 (where
+homogeneous flow is unstable: shear banding, paper Sec. "Shear Band") are listed in
+`extra["decreasing_branch"]`, with a warning.
 """
 
 from __future__ import annotations
@@ -83,16 +85,45 @@ def _checks(rows: list[dict], balances: list[float], method: str) -> dict:
             len(beyond),
             min(beyond),
         )
+    warnings = []
     if method == "transient":
         off = [(b, r["gamma_dot"]) for b, r in zip(balances, rows) if b > STEADY_BALANCE_WARN]
         if off:
             worst, gd = max(off)
-            out["warning"] = (
+            warnings.append(
                 f"{len(off)} point(s) not at a steady state after the dwell (worst at γ̇ = {gd:.4g}: "
                 f"2σγ̇ and the dissipation differ by {worst:.3g} relative); lengthen flow_curve.dwell"
             )
-            log.warning("flow curve: %s", out["warning"])
+    falling = decreasing_branch(rows)
+    if falling:
+        out["decreasing_branch"] = falling
+        warnings.append(
+            f"{falling['points']} point(s) on a decreasing branch dσ/dγ̇ < 0 (γ̇ from "
+            f"{falling['gamma_dot_range'][0]:.4g} to {falling['gamma_dot_range'][1]:.4g}): homogeneous "
+            "flow is unstable there and a gap shear-bands (MODEL.md S1)"
+        )
+    if warnings:
+        out["warning"] = "; ".join(warnings)
+        log.warning("flow curve: %s", out["warning"])
     return out
+
+
+def decreasing_branch(rows: list[dict]) -> dict:
+    """The points bounding a segment of the flow curve with dσ/dγ̇ < 0, rates sorted ascending:
+    {"points", "gamma_dot" (the list), "gamma_dot_range" [min, max]}; {} on a monotonic curve.
+
+    Homogeneous steady flow on such a branch is mechanically unstable (a stress fluctuation grows:
+    dσ/dγ̇ < 0 is a negative differential viscosity), so a gap splits into bands."""
+    pts = sorted((r["gamma_dot"], r["sigma"]) for r in rows)
+    flagged: set[int] = set()
+    for i in range(len(pts) - 1):
+        (g0, s0), (g1, s1) = pts[i], pts[i + 1]
+        if g1 > g0 and s1 < s0:
+            flagged.update((i, i + 1))
+    if not flagged:
+        return {}
+    rates = [float(pts[i][0]) for i in sorted(flagged)]
+    return {"points": len(rates), "gamma_dot": rates, "gamma_dot_range": [rates[0], rates[-1]]}
 
 
 def _steady_balance(system: UniformSystem, gd: float, y: np.ndarray) -> float:

@@ -29,6 +29,15 @@ AGING_STRESS = {
 }
 
 
+def _base_yaml(tmp_path, extra: str = "") -> str:
+    path = tmp_path / "c.yaml"
+    path.write_text(
+        "name: x\nmaterial: {K: 1.0, eta: 0.1, relaxation: {law: constant, tau: 1.0}, "
+        "meso: {r_m: 1.0}}\ndrive: {value: 1.0}\ntime: {t_end: 1.0}\n" + extra
+    )
+    return str(path)
+
+
 def test_ode_core_refuses_to_seed_the_unstable_theta_zero_fixed_point(tmp_path):
     """The ODE core solves for ln θ under stress control and started T_m = 0 at 1e-8·f·|γ̇₀|: with
     Eq. (41) that seed alone fluidized the material (γ̇ = 0.871 at t = 10 where the exact solution,
@@ -133,12 +142,8 @@ BIG_INT = 10**400  # YAML reads 1 followed by 400 zeros as an int of any size
 def test_an_integer_beyond_float_range_is_bad_input(tmp_path, key):
     """float(10**400) raises OverflowError: check said 'internal error', exit 1. Now exit 2 with the
     key and the magnitude (not 401 digits) in the message."""
-    path = tmp_path / "c.yaml"
-    path.write_text(
-        "name: x\nmaterial: {K: 1.0, eta: 0.1, relaxation: {law: constant, tau: 1.0}, "
-        "meso: {r_m: 1.0}}\ndrive: {value: 1.0}\ntime: {t_end: 1.0}\ngap: {L: 1.0, elements: 4}\n"
-    )
-    r = _tegap("check", str(path), "--set", f"{key}={BIG_INT}")
+    path = _base_yaml(tmp_path, "gap: {L: 1.0, elements: 4}\n")
+    r = _tegap("check", path, "--set", f"{key}={BIG_INT}")
     assert r.returncode == 2, r.stderr
     assert key in r.stderr and "~1e400 (an integer of 401 digits)" in r.stderr
     assert "internal error" not in r.stderr
@@ -155,12 +160,8 @@ def test_an_integer_beyond_float_range_is_bad_input(tmp_path, key):
 def test_more_output_times_than_a_run_can_hold_are_refused_by_check(tmp_path, times, key):
     """`check` accepted them and the run failed with 'Maximum allowed size exceeded' or a 745 GiB
     allocation."""
-    path = tmp_path / "c.yaml"
-    path.write_text(
-        "name: x\nmaterial: {K: 1.0, eta: 0.1, relaxation: {law: constant, tau: 1.0}, "
-        "meso: {r_m: 1.0}}\ndrive: {value: 1.0}\ntime: {t_end: 3.0}\n"
-    )
-    r = _tegap("check", str(path), "--set", f"output.times={times}")
+    path = _base_yaml(tmp_path)
+    r = _tegap("check", path, "--set", "time.t_end=3.0", "--set", f"output.times={times}")
     assert r.returncode == 2, r.stderr
     assert key in r.stderr and "at most 1e+06 output times" in r.stderr
 
@@ -186,15 +187,6 @@ def test_check_validates_every_sweep_point(tmp_path):
     raw["sweep"] = {"material.K": [1.0, 2.0, 4.0]}
     r = _tegap("check", str(_case(tmp_path, raw)))
     assert r.returncode == 0 and "# sweep: 3 points, each one validated" in r.stdout
-
-
-def _base_yaml(tmp_path, extra: str = "") -> str:
-    path = tmp_path / "c.yaml"
-    path.write_text(
-        "name: x\nmaterial: {K: 1.0, eta: 0.1, relaxation: {law: constant, tau: 1.0}, "
-        "meso: {r_m: 1.0}}\ndrive: {value: 1.0}\ntime: {t_end: 1.0}\n" + extra
-    )
-    return str(path)
 
 
 @pytest.mark.parametrize(

@@ -8,8 +8,10 @@ integrators (an integrator must never step across a jump).
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -51,32 +53,61 @@ class DriveSignal:
         before = drive.initial_value * scale if drive.initial_value is not None else 0.0
         return cls(drive.control, tuple(pieces), None, before)
 
+    @cached_property
+    def _table(
+        self,
+    ) -> tuple[list[float], np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The pieces as columns (starts as a list for bisect): t0, t1, a, b, is_ramp."""
+        cols = list(zip(*self.pieces)) if self.pieces else [(), (), (), (), ()]
+        t0, t1, kind, a, b = cols
+        arr = [np.array(c, dtype=float) for c in (t0, t1, a, b)]
+        return list(t0), arr[0], arr[1], arr[2], arr[3], np.array([k == "ramp" for k in kind])
+
+    def _piece(self, t: float) -> int:
+        """Index of the piece holding t (t0 ≤ t), −1 before the first: O(log n) by bisection (the
+        linear scan over every piece made a 1000-segment protocol cost minutes, QA 7b)."""
+        return bisect.bisect_right(self._table[0], t) - 1
+
     def value(self, t: float | np.ndarray) -> np.ndarray | float:
-        """The drive at time t (vectorised); right-continuous at jumps."""
+        """The drive at time t (vectorised); right-continuous at jumps; after the last piece its
+        end value holds; before t = 0 `before`."""
         if self.osc is not None:
             mean, amp, om, ph = self.osc
             return mean + amp * np.cos(om * np.asarray(t) + ph)
+        if not self.pieces:
+            out = np.zeros(np.shape(t))
+            out = np.where(np.asarray(t) < 0, self.before, out)
+            return float(out) if np.ndim(out) == 0 else out
+        if np.ndim(t) == 0:
+            tt = float(t)
+            if tt < 0:
+                return float(self.before)
+            i = self._piece(tt)
+            t0, t1, kind, a, b = self.pieces[max(i, 0)]
+            if i < 0 or tt >= t1:
+                return float(b)
+            return float(a + (b - a) * (tt - t0) / (t1 - t0)) if kind == "ramp" else float(a)
+        _, t0s, t1s, a_s, b_s, ramp = self._table
         t_arr = np.asarray(t, dtype=float)
-        out = np.full(t_arr.shape, self.pieces[-1][4] if self.pieces else 0.0)
-        for t0, t1, kind, a, b in reversed(self.pieces):
-            inside = (t_arr >= t0) & (t_arr < t1)
-            if kind == "hold":
-                out = np.where(inside, a, out)
-            else:
-                frac = (t_arr - t0) / (t1 - t0)
-                out = np.where(inside, a + (b - a) * frac, out)
-        out = np.where(t_arr < 0, self.before, out)
-        return float(out) if np.ndim(out) == 0 else out
+        i = np.clip(np.searchsorted(t0s, t_arr, side="right") - 1, 0, None)
+        t0, t1, a, b = t0s[i], t1s[i], a_s[i], b_s[i]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            along = np.where(ramp[i], a + (b - a) * (t_arr - t0) / (t1 - t0), a)
+        out = np.where(t_arr < t1, along, b)
+        return np.where(t_arr < 0, self.before, out)
 
     def rate(self, t: float) -> float:
         """d(drive)/dt at t (0 on holds)."""
         if self.osc is not None:
             mean, amp, om, ph = self.osc
             return -amp * om * math.sin(om * t + ph)
-        for t0, t1, kind, a, b in self.pieces:
-            if t0 <= t < t1:
-                return 0.0 if kind == "hold" else (b - a) / (t1 - t0)
-        return 0.0
+        i = self._piece(t)
+        if i < 0:
+            return 0.0
+        t0, t1, kind, a, b = self.pieces[i]
+        if not t < t1 or kind == "hold":
+            return 0.0
+        return (b - a) / (t1 - t0)
 
     def breakpoints(self, t_end: float) -> list[float]:
         """Times in (0, t_end) where the drive or its slope jumps."""

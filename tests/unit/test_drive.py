@@ -64,3 +64,47 @@ def test_output_times_include_ends_and_legs_split_at_breaks():
     np.testing.assert_allclose(legs[1], [4, 6, 9, 10])
     log_case = case_from_dict(_with(BASE, "output.times", {"log": {"from": 0.01, "count": 4}}))
     np.testing.assert_allclose(output_times(log_case.output.times, 10.0), [0, 0.01, 0.1, 1, 10])
+
+
+def _reference_value(segs, before, t):
+    """The protocol read directly from its segments (independent of DriveSignal's tables)."""
+    if t < 0:
+        return before
+    t0, prev = 0.0, before
+    for until, kind, x in segs:
+        end = x
+        if t0 <= t < until:
+            return prev + (end - prev) * (t - t0) / (until - t0) if kind == "ramp" else end
+        prev, t0 = end, until
+    return prev
+
+
+def test_long_protocols_match_a_direct_reading_scalar_and_vectorised(rng):
+    """value/rate bisect the pieces (a scan over all pieces per call made 1000-segment protocols
+    quadratic: > 2 min, QA 7b); every time of a random 300-piece protocol of holds and ramps, at
+    the breakpoints, inside, before 0 and after the end, matches the segments read directly."""
+    untils = np.cumsum(rng.uniform(0.1, 1.0, 300))
+    segs, protocol = [], []
+    for u in untils:
+        x = float(rng.normal())
+        if rng.random() < 0.4:
+            segs.append((float(u), "ramp", x))
+            protocol.append({"until": float(u), "ramp_to": x})
+        else:
+            segs.append((float(u), "hold", x))
+            protocol.append({"until": float(u), "value": x})
+    d = DriveSignal.from_config(_drive({"initial_value": 0.3, "protocol": protocol}))
+    ts = np.concatenate(
+        [[-1.0, 0.0, untils[-1] + 5.0], untils, untils - 1e-9, rng.uniform(0, untils[-1], 500)]
+    )
+    expect = np.array([_reference_value(segs, 0.3, t) for t in ts])
+    assert np.allclose([d.value(float(t)) for t in ts], expect, rtol=1e-12, atol=1e-12)
+    assert np.allclose(d.value(ts), expect, rtol=1e-12, atol=1e-12)
+    h = 1e-7
+    inside = rng.uniform(0, untils[-1], 200)
+    for t in inside:
+        i = int(np.searchsorted(untils, t, side="right"))
+        lo = 0.0 if i == 0 else untils[i - 1]
+        if t - lo > h and untils[i] - t > h:  # away from the breakpoints: a central difference
+            fd = (_reference_value(segs, 0.3, t + h) - _reference_value(segs, 0.3, t - h)) / (2 * h)
+            assert d.rate(float(t)) == pytest.approx(fd, rel=1e-5, abs=1e-6)

@@ -313,3 +313,41 @@ def test_an_analysis_that_failed_is_said_on_stderr(tmp_path, caplog):
     with caplog.at_level(logging.WARNING, logger="tegap.run"):
         _report_analyses("c", {"decay_length": {"error": "need at least 3 points"}, "x": 1.0})
     assert "c: analysis.decay_length: need at least 3 points" in caplog.text
+
+
+def test_history_band_width_is_zero_at_rest(tmp_path):
+    """A gap creeping to rest under Σ = 0.04 (below every Kε^c: λ(y) = 10…20, K = 1): max|γ̇| ends at
+    ~1e-14 against Σ/η = 2, and history.csv's band_width was the length of the elements where that
+    round-off peaked (15.0 of L = 100); the analysis gives d = null with a reason."""
+    raw = {
+        "name": "rest",
+        "solver": "gap",
+        "material": {
+            "K": 1.0,
+            "eta": 0.02,
+            "relaxation": {"law": "power", "n": 1.0, "lambda": 10.0},
+            "meso": {"r_m": 1.0, "D": 1.0, "f": 1.0},
+            "density": {
+                "mode": "frozen",
+                "profile": {"type": "table", "y": [0.0, 100.0], "value": [1.0, 0.0]},
+                "lambda1": {"law": "table", "values": {0.0: 20.0, 1.0: 10.0}},
+            },
+        },
+        "gap": {"L": 100.0, "elements": 20},
+        "drive": {"control": "stress", "value": 0.04},
+        "initial": {"eps_e": 0.0, "T_m": 0.5},
+        "time": {"t_end": 300.0, "rtol": 1e-7, "atol": 1e-12},
+        "output": {"times": {"count": 3}, "vtu": False, "plots": False},
+        "analysis": {"band_width": {}},
+    }
+    r = _tegap("run", str(_case(tmp_path, raw)), "--out", str(tmp_path / "out"), "--quiet")
+    assert r.returncode == 0, r.stderr
+    last = (tmp_path / "out" / "history.csv").read_text().strip().splitlines()[-1].split(",")
+    header = (tmp_path / "out" / "history.csv").read_text().splitlines()[0].split(",")
+    assert float(last[header.index("band_width")]) == 0.0
+    s = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert (
+        s["analysis"]["band_width"]["d"] is None
+        and "no flow" in s["analysis"]["band_width"]["reason"]
+    )
+    assert "analysis.band_width: no flow" in r.stderr

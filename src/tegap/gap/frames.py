@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from tegap.gap import density
-from tegap.gap.problem import GapProblem
+from tegap.gap.problem import ROUND_OFF_RATE, GapProblem, rate_scale
 from tegap.gap.residual import Residual, point_fields
 from tegap.results import GAP_COLUMNS, Frame
 
@@ -54,10 +54,12 @@ def _pointwise(P: GapProblem, ps, sc, y: np.ndarray) -> dict:
 
 
 def band_width(P: GapProblem, gd_cell: np.ndarray, threshold: float) -> float:
-    """Length of the region where the element-mean |γ̇| ≥ threshold · max|γ̇| (0 at rest)."""
+    """Length of the region where the element-mean |γ̇| ≥ threshold · max|γ̇|; 0 at rest, i.e. when
+    max|γ̇| is round-off of the drive's rate scale (QA 7c: a creep below yield, max|γ̇| = 1.9e-14
+    against Σ/η = 2, had a 'band' of the elements where that noise peaked)."""
     a = np.abs(gd_cell)
     top = a.max() if a.size else 0.0
-    if top <= 0:
+    if top <= ROUND_OFF_RATE * rate_scale(P):
         return 0.0
     return float(np.sum(P.mesh.h[a >= threshold * top]))
 

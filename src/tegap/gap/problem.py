@@ -280,6 +280,19 @@ def build_problem(
     )
 
 
+# |γ̇| below this fraction of the drive's rate scale is round-off (no flow, no band)
+ROUND_OFF_RATE = 1e-9
+
+
+def rate_scale(P: GapProblem) -> float:
+    """The drive's shear-rate scale: max V/(2L) under rate control, max Σ/η under stress control."""
+    eta = P.model.material.eta
+    mag = P.drive.magnitude()
+    if P.control == "rate":
+        return mag / (2.0 * P.mesh.L)
+    return mag / eta if eta > 0 else mag
+
+
 def layout_signature(P: GapProblem) -> str:
     """A short hash of where every unknown sits in y (`tegap.gap.spaces.Layout`). Checkpoints record it;
     `tegap.run` refuses to resume a state written with another layout (another tegap version, or a

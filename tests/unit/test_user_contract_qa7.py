@@ -351,3 +351,29 @@ def test_history_band_width_is_zero_at_rest(tmp_path):
         and "no flow" in s["analysis"]["band_width"]["reason"]
     )
     assert "analysis.band_width: no flow" in r.stderr
+
+
+def test_yaml_merge_keys_load_and_duplicates_are_still_refused(tmp_path):
+    """`<<:` is valid YAML and was refused ('could not determine a constructor for the tag
+    merge'); an explicit key overrides the merged one, a key given twice is still an error."""
+    path = tmp_path / "m.yaml"
+    path.write_text(
+        "name: x\nmaterial:\n  <<: {K: 1.0, eta: 0.1, relaxation: {law: constant, tau: 1.0}, "
+        "meso: {r_m: 1.0}}\n  eta: 0.2\ndrive: {value: 1.0}\ntime: {t_end: 1.0}\n"
+    )
+    r = _tegap("check", str(path))
+    assert r.returncode == 0, r.stderr
+    assert "  eta: 0.2\n" in r.stdout
+    path.write_text(path.read_text().replace("  eta: 0.2\n", "  eta: 0.2\n  eta: 0.3\n"))
+    r = _tegap("check", str(path))
+    assert r.returncode == 2 and "given twice" in r.stderr
+
+
+@pytest.mark.parametrize(("key", "value"), [("gap.grading", "1e300"), ("time.rtol", "1e-300")])
+def test_tolerance_and_grading_outside_what_a_double_can_do_are_refused(tmp_path, key, value):
+    """grading 1e300 passed check and failed with a misleading 'a larger atol' hint; rtol 1e-300
+    was accepted and the run 'succeeded' at whatever accuracy round-off allowed."""
+    r = _tegap(
+        "check", _base_yaml(tmp_path, "gap: {L: 1.0, elements: 4}\n"), "--set", f"{key}={value}"
+    )
+    assert r.returncode == 2 and key in r.stderr and "out of range" in r.stderr

@@ -311,6 +311,8 @@ class _UniqueKeyLoader(yaml.SafeLoader):
 def _unique_mapping(loader: _UniqueKeyLoader, node: yaml.MappingNode, deep: bool = False) -> dict:
     seen: dict = {}
     for key_node, _ in node.value:
+        if key_node.tag == "tag:yaml.org,2002:merge":  # `<<: *base`: merged by construct_mapping,
+            continue  # its keys may be overridden (QA 7b: valid YAML refused as a constructor error)
         key = loader.construct_object(key_node, deep=deep)
         try:
             hashable = key in seen

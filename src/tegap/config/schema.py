@@ -189,7 +189,9 @@ class Gap:
     elements: int = field_(200, ge=1, le=MAX_ELEMENTS)
     order: int = field_(1, ge=1, le=2)
     refine: tuple[Refine, ...] = ()
-    grading: float = field_(1.0, gt=0, doc="geometric ratio last/first element (1 = uniform)")
+    grading: float = field_(
+        1.0, ge=1e-8, le=1e8, doc="geometric ratio last/first element (1 = uniform)"
+    )
     theta_mass: str = field_(
         "auto",
         choices=("auto", "consistent", "lumped"),
@@ -259,7 +261,9 @@ class Initial:
 @dataclass(frozen=True)
 class Time:
     t_end: float = field_(gt=0)
-    rtol: float = field_(1e-8, gt=0, lt=1)
+    rtol: float = field_(
+        1e-8, ge=1e-15, lt=1, doc="below ~1e-15 the error test asks for less than round-off"
+    )
     atol: float = field_(1e-12, gt=0)
     max_step: float | None = field_(None, gt=0)
     max_steps: int = field_(

@@ -127,7 +127,7 @@ def _cmd_check(args: argparse.Namespace) -> int:
             f"# gap: none given: the gap solver runs the uniform limit on L = {UNIFORM_L:g} with "
             f"{UNIFORM_ELEMENTS} P1 elements (wall velocity V = 2γ̇L; summary.json 'mesh')\n"
         )
-    from tegap.config.checks import case_notes
+    from tegap.config.solver_rules import case_notes
 
     for note in case_notes(case):
         sys.stdout.write(f"# note: {note}\n")

@@ -15,7 +15,7 @@ from typing import Any
 
 from tegap import __version__, interrupt
 from tegap.config import Case, is_uniform
-from tegap.config.checks import case_notes
+from tegap.config.solver_rules import case_notes
 from tegap.errors import RunFailure
 from tegap.results import Fanout, Final, Frame, Recorder, RunMeta
 

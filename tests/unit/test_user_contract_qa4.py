@@ -279,10 +279,10 @@ def test_check_piped_into_head_is_not_an_internal_error():
 
 
 def test_a_gap_section_without_L_explains_what_drive_value_becomes():
-    from tegap.config import checks
+    from tegap.config import raw
     from tegap.gap import problem
 
-    assert (checks.UNIFORM_GAP_L, checks.UNIFORM_GAP_ELEMENTS) == (
+    assert (raw.UNIFORM_GAP_L, raw.UNIFORM_GAP_ELEMENTS) == (
         problem.UNIFORM_L,
         problem.UNIFORM_ELEMENTS,
     )

@@ -75,7 +75,7 @@ def test_density_in_uniform_shear_is_noted():
     `check` (it was silent; with solver: gap the same file's 16-element gap gives σ(1) = 3.33, not
     0.416)."""
     from tegap.config import case_from_dict
-    from tegap.config.checks import case_notes
+    from tegap.config.solver_rules import case_notes
 
     raw = {
         "name": "rho",

@@ -1,6 +1,5 @@
 """Case files: YAML → typed, frozen dataclasses (`load_case`), the resolved dump, and the uniform test."""
 
-from tegap.config.checks import is_uniform
 from tegap.config.load import case_from_dict, dump_case, load_case, to_dict
 from tegap.config.schema import (
     Analysis,
@@ -22,6 +21,7 @@ from tegap.config.schema import (
     Segment,
     Time,
 )
+from tegap.config.solver_rules import is_uniform
 
 __all__ = [
     "Analysis",

@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import re
-from collections.abc import Sequence
 from typing import Any
 
 from tegap.config import schema as s
+from tegap.config.solver_rules import runs_on_ode_core, theta_zero_fixed_point, uniform_blockers
 from tegap.errors import CaseError
 
 _RELAX_NEEDS = {
@@ -180,123 +179,6 @@ def check(obj: Any, path: str) -> None:
     fn = _CHECKS.get(type(obj))
     if fn is not None:
         fn(obj, path)
-
-
-def fill_time(raw: dict) -> dict:
-    """`time.t_end` defaults to `drive.oscillation.periods`·2π/ω, or to the flow-curve dwell."""
-    drive = raw.get("drive")
-    time = raw.get("time")
-    osc = drive.get("oscillation") if isinstance(drive, dict) else None
-    if isinstance(osc, dict) and osc.get("periods") is not None:
-        if time is None:
-            time = raw["time"] = {}
-        if isinstance(time, dict) and "t_end" not in time:
-            try:
-                time["t_end"] = float(osc["periods"]) * 2 * math.pi / float(osc["omega"])
-            except (TypeError, ValueError, KeyError, ZeroDivisionError):
-                pass  # the schema reports the bad oscillation keys
-    fc = raw.get("flow_curve")
-    if isinstance(fc, dict) and (time is None or (isinstance(time, dict) and "t_end" not in time)):
-        time = raw.setdefault("time", {})
-        if isinstance(time, dict):
-            time["t_end"] = fc.get("dwell") or 1.0
-    raw.pop("tegap_version", None)
-    return raw
-
-
-# keys that only one kind uses but that have defaults (so the built dataclass cannot tell whether
-# they were given): refused in the raw case when the kind does not use them
-_DENSITY_MOBILE_ONLY = ("M", "k_rho", "A_slope", "w0")
-_W0_KEYS = {"quadratic": ("a", "rho_bar"), "double_well": ("b", "rho_a", "rho_b")}
-
-
-def _is_default(cls: type, key: str, value: Any) -> bool:
-    """The raw value equals the field's default (a resolved case.yaml, as `tegap check` prints it,
-    writes every default: those must load again)."""
-    default = {f.name: f.default for f in dataclasses.fields(cls)}.get(key)
-    if dataclasses.is_dataclass(default):
-        if not isinstance(value, dict):
-            return False
-        return all(_is_default(type(default), k, v) for k, v in value.items())
-    try:
-        return value == default or float(value) == float(default)
-    except (TypeError, ValueError):
-        return False
-
-
-def _not_used(path: str, key: str, value: Any, kind: str, used: Sequence[str]) -> CaseError:
-    return CaseError(
-        f"not used by '{kind}'",
-        path=_j(path, key),
-        value=value,
-        has_value=True,
-        allowed=", ".join(used) if used else "no such key here",
-    )
-
-
-def _check_raw_density(dens: Any) -> None:
-    """A frozen density (the default mode) ignores the mobile keys; the quadratic w₀ (the default
-    type) ignores the double well's (QA 7b: deleting `mode: mobile` silently froze the density and
-    dropped M, k_rho and the double well; w0 without `type` became quadratic with a = 1)."""
-    if not isinstance(dens, dict):
-        return
-    path = "material.density"
-    mode = dens.get("mode", "frozen")
-    if mode == "frozen":
-        for key in _DENSITY_MOBILE_ONLY:
-            if key in dens and not _is_default(s.Density, key, dens[key]):
-                raise _not_used(path, key, dens[key], "mode: frozen", ("mode: mobile uses it",))
-    w0 = dens.get("w0")
-    if isinstance(w0, dict):
-        kind = w0.get("type", "quadratic")
-        for other, keys in _W0_KEYS.items():
-            if other == kind or kind not in _W0_KEYS:
-                continue
-            for key in keys:
-                if key in w0 and not _is_default(s.W0, key, w0[key]):
-                    raise _not_used(f"{path}.w0", key, w0[key], kind, _W0_KEYS[kind])
-
-
-def _check_raw_critical(ini: Any) -> None:
-    """`critical: true` sets ε, ε_d and T_m to the drive's steady state: given values would be
-    ignored (QA 7b: T_m: 0.3 was shown by check and the history started at T_m = 0)."""
-    if not isinstance(ini, dict) or ini.get("critical") is not True:
-        return
-    for key in ("eps_e", "eps_d", "T_m"):
-        if key in ini and not _is_default(s.Initial, key, ini[key]):
-            raise CaseError(
-                "critical: true starts in the steady state of the drive before t = 0 (Eq. (5)); "
-                "this value would be ignored",
-                path=f"initial.{key}",
-                value=ini[key],
-                has_value=True,
-                allowed="critical: true alone, or the values without critical",
-            )
-
-
-def check_raw(raw: dict) -> None:
-    """Rules best said before the schema sees the case (its generic message would mislead)."""
-    mat = raw.get("material")
-    if isinstance(mat, dict):
-        _check_raw_density(mat.get("density"))
-    _check_raw_critical(raw.get("initial"))
-    gap = raw.get("gap")
-    known = {f.name for f in dataclasses.fields(s.Gap)}
-    if isinstance(gap, dict) and "L" not in gap and set(gap) <= known:
-        raise CaseError(
-            "a gap: section needs the gap width L. Without a gap: section a uniform-form case runs "
-            f"on the gap (solver: gap) with L = {UNIFORM_GAP_L:g} and {UNIFORM_GAP_ELEMENTS} elements and "
-            "drive.value is γ̇; with one, drive.value under rate control is the wall velocity "
-            "V = 2γ̇L (MODEL.md §1)",
-            path="gap.L",
-            allowed="a finite number > 0 (e.g. gap.L=0.5 keeps V = γ̇)",
-        )
-
-
-UNIFORM_GAP_L = (
-    1.0  # tegap.gap.problem.UNIFORM_L / UNIFORM_ELEMENTS (the config does not import the gap)
-)
-UNIFORM_GAP_ELEMENTS = 16
 
 
 def _profile_positions(p: s.Profile) -> list[tuple[str, float]]:
@@ -551,31 +433,13 @@ def _check_output_count(case: s.Case) -> None:
         )
 
 
-def _uniform_value(value: float | s.Profile) -> float | None:
-    """The number of a uniform initial value (a float or a `type: uniform` profile), else None."""
-    if isinstance(value, s.Profile):
-        return value.value if value.type == "uniform" else None
-    return float(value)
-
-
-def _theta_zero_fixed_point(case: s.Case) -> bool:
-    """T_m(0) = 0 (uniform, not a critical start) with the aging meso law, Eq. (41): θ = 0 is then a
-    fixed point that shear makes unstable, ∂θ/∂t ≈ r_m f²γ̇²θ/T₁² for θ ≪ T₁²."""
-    return (
-        case.material.meso.T1 is not None
-        and not case.initial.critical
-        and case.flow_curve is None
-        and _uniform_value(case.initial.T_m) == 0.0
-    )
-
-
 def _check_theta_zero_on_ode_core(case: s.Case) -> None:
     """The ODE core solves for ln θ under stress control (MODEL.md §6), so it cannot start at θ = 0:
     without T₁ it starts at the θ a 1e-8 fraction of the initial rate heats (harmless: the source
     f²γ̇² fills θ at once), but at the unstable fixed point of Eq. (41) that seed alone decides
     whether the material fluidizes (QA 7: Σ = 1 on an aging material fluidized to γ̇ = 0.87 where
     the exact solution keeps T_m = 0 and flows at 0.476). Refused rather than answered by the seed."""
-    if case.drive.control != "stress" or not _theta_zero_fixed_point(case):
+    if case.drive.control != "stress" or not theta_zero_fixed_point(case):
         return
     if not runs_on_ode_core(case):
         return
@@ -589,36 +453,6 @@ def _check_theta_zero_on_ode_core(case: s.Case) -> None:
         allowed="T_m > 0 (the value decides when the material fluidizes), or solver: gap (θ "
         "stays exactly 0 there unless round-off perturbs it)",
     )
-
-
-def case_notes(case: s.Case) -> list[str]:
-    """Physics a valid case may not mean (printed by `tegap check`, logged and kept in
-    summary.json `notes` by a run)."""
-    notes = []
-    m = case.material
-    if m.rho > 0 and runs_on_ode_core(case) and case.gap is None:
-        notes.append(
-            f"material.rho = {m.rho:g} has no effect in uniform shear (homogeneous flow: ∂σ/∂y = 0, "
-            "no inertia); give a gap: section to resolve inertia across a gap"
-        )
-    if case.solver == "auto" and case.gap is None and case.flow_curve is None:
-        blockers = uniform_blockers(case)
-        if blockers:
-            notes.append(
-                "a uniform-form case (no gap: section) that varies in y runs on the gap solver "
-                f"on L = {UNIFORM_GAP_L:g} with {UNIFORM_GAP_ELEMENTS} P1 elements, drive.value "
-                f"as γ̇ (V = 2γ̇L), because of {', '.join(blockers)}; give a gap: section to choose "
-                "the gap and its mesh"
-            )
-    d = case.drive
-    at_rest = d.control == "rate" and d.value == 0 and d.protocol is None and not d.initial_value
-    if _theta_zero_fixed_point(case) and not (at_rest and d.oscillation is None):
-        notes.append(
-            "initial.T_m = 0 with material.meso.T1: θ = 0 is a fixed point of Eq. (41) that shear "
-            "makes unstable (θ grows at r_m f²γ̇²/T₁²): θ stays 0 only as long as nothing perturbs "
-            "it, and a perturbation below round-off would fluidize the material"
-        )
-    return notes
 
 
 def _check_analysis_needs(case: s.Case) -> None:
@@ -696,62 +530,3 @@ def _check_analysis_needs(case: s.Case) -> None:
             has_value=True,
             allowed=f"[start, end] with end ≤ {reach:g}",
         )
-
-
-def uniform_blockers(case: s.Case) -> list[str]:
-    """What makes a case vary in y (empty: the ODE core can run it, MODEL.md §3), each as the key
-    path that does it."""
-    m = case.material
-    out = []
-    if m.rho > 0 and case.gap is not None:
-        out.append("material.rho > 0 (inertia across the gap)")
-    if m.density is not None and m.density.mode == "mobile":
-        out.append("material.density.mode: mobile")
-    elif m.density is not None and m.density.profile.type != "uniform":
-        out.append(f"material.density.profile.type: {m.density.profile.type}")
-    for wall in ("lower", "upper"):
-        if getattr(m.meso.wall_T_m, wall) is not None:
-            out.append(f"material.meso.wall_T_m.{wall}")
-    if case.initial.perturbation is not None:
-        out.append("initial.perturbation")
-    for k in ("eps_e", "eps_d", "T_m"):
-        val = getattr(case.initial, k)
-        if isinstance(val, s.Profile) and val.type != "uniform":
-            out.append(f"initial.{k}.type: {val.type}")
-    if case.drive.control == "stress" and case.drive.wall_mass > 0:
-        out.append("drive.wall_mass > 0")
-    for name in ("band_width", "decay_length", "wave"):
-        if getattr(case.analysis, name) is not None:
-            out.append(f"analysis.{name} (a profile analysis)")
-    return out
-
-
-# θ_reg of the power-law smoothing (relative error (1 − n/2)θ_reg/θ, slope θ_reg^{n/2−1} at θ = 0).
-# ODE core: 1e-60 is exact to round-off for θ > 1e-44, and CVODE takes the same steps on every shipped
-# uniform case (black-box QA: 1e-16 put a power-law flow curve +29 % off at γ̇ = 1e-8 and −90 % at 1e-10,
-# and kept a state at rest that Eq. (51) fluidizes from T_m = 1e-9). Gap: the solid's θ → 0 makes the
-# slope matter — 1e-24 took 4.3x the steps of 1e-16 on the nonlocal-fluidization case at P2.
-THETA_REG_UNIFORM = 1e-60
-THETA_REG_GAP = 1e-16
-
-
-def runs_on_ode_core(case: s.Case) -> bool:
-    """The case runs on the uniform ODE core (the rule of `tegap.run.choose_solver`)."""
-    if case.flow_curve is not None or case.solver == "uniform":
-        return True
-    return case.solver == "auto" and case.gap is None and is_uniform(case)
-
-
-def resolve_defaults(case: s.Case) -> s.Case:
-    """Defaults that depend on the solver the case runs on (shown resolved by `tegap check`)."""
-    r = case.material.relaxation
-    if r.theta_reg is not None:
-        return case
-    reg = THETA_REG_UNIFORM if runs_on_ode_core(case) else THETA_REG_GAP
-    mat = dataclasses.replace(case.material, relaxation=dataclasses.replace(r, theta_reg=reg))
-    return dataclasses.replace(case, material=mat)
-
-
-def is_uniform(case: s.Case) -> bool:
-    """True when nothing varies in y: the ODE core can run it (MODEL.md §3)."""
-    return not uniform_blockers(case)

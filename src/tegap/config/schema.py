@@ -49,7 +49,7 @@ class Relaxation:
     constant: 1/τ = 1/tau · power: 1/τ = lambda·T_mⁿ · hybrid: 1/τ = λ₁T_m²/(T₀+T_m) ·
     herschel_bulkley: 1/τ = λ₁T_m[1+(T_m/T₀)ⁿ]. `theta_reg` smooths θ^p (p < 1) as θ·(θ+θ_reg)^(p−1) for laws
     whose derivative in θ is singular at θ = 0 (power with n < 2, herschel_bulkley); units of θ (rate²).
-    Default (resolved by `tegap.config.checks.resolve_defaults`): THETA_REG_UNIFORM on the ODE core,
+    Default (resolved by `tegap.config.solver_rules.resolve_defaults`): THETA_REG_UNIFORM on the ODE core,
     THETA_REG_GAP on the gap solver.
     """
 

@@ -1,0 +1,116 @@
+"""Which solver a valid case runs on, the defaults that depend on it, and notes on valid input that may
+not mean what it says (`case_notes`, printed by `tegap check` and kept in summary.json)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+from tegap.config import schema as s
+from tegap.config.raw import UNIFORM_GAP_ELEMENTS, UNIFORM_GAP_L
+
+
+def _uniform_value(value: float | s.Profile) -> float | None:
+    """The number of a uniform initial value (a float or a `type: uniform` profile), else None."""
+    if isinstance(value, s.Profile):
+        return value.value if value.type == "uniform" else None
+    return float(value)
+
+
+def theta_zero_fixed_point(case: s.Case) -> bool:
+    """T_m(0) = 0 (uniform, not a critical start) with the aging meso law, Eq. (41): θ = 0 is then a
+    fixed point that shear makes unstable, ∂θ/∂t ≈ r_m f²γ̇²θ/T₁² for θ ≪ T₁²."""
+    return (
+        case.material.meso.T1 is not None
+        and not case.initial.critical
+        and case.flow_curve is None
+        and _uniform_value(case.initial.T_m) == 0.0
+    )
+
+
+def case_notes(case: s.Case) -> list[str]:
+    """Physics a valid case may not mean (printed by `tegap check`, logged and kept in
+    summary.json `notes` by a run)."""
+    notes = []
+    m = case.material
+    if m.rho > 0 and runs_on_ode_core(case) and case.gap is None:
+        notes.append(
+            f"material.rho = {m.rho:g} has no effect in uniform shear (homogeneous flow: ∂σ/∂y = 0, "
+            "no inertia); give a gap: section to resolve inertia across a gap"
+        )
+    if case.solver == "auto" and case.gap is None and case.flow_curve is None:
+        blockers = uniform_blockers(case)
+        if blockers:
+            notes.append(
+                "a uniform-form case (no gap: section) that varies in y runs on the gap solver "
+                f"on L = {UNIFORM_GAP_L:g} with {UNIFORM_GAP_ELEMENTS} P1 elements, drive.value "
+                f"as γ̇ (V = 2γ̇L), because of {', '.join(blockers)}; give a gap: section to choose "
+                "the gap and its mesh"
+            )
+    d = case.drive
+    at_rest = d.control == "rate" and d.value == 0 and d.protocol is None and not d.initial_value
+    if theta_zero_fixed_point(case) and not (at_rest and d.oscillation is None):
+        notes.append(
+            "initial.T_m = 0 with material.meso.T1: θ = 0 is a fixed point of Eq. (41) that shear "
+            "makes unstable (θ grows at r_m f²γ̇²/T₁²): θ stays 0 only as long as nothing perturbs "
+            "it, and a perturbation below round-off would fluidize the material"
+        )
+    return notes
+
+
+def uniform_blockers(case: s.Case) -> list[str]:
+    """What makes a case vary in y (empty: the ODE core can run it, MODEL.md §3), each as the key
+    path that does it."""
+    m = case.material
+    out = []
+    if m.rho > 0 and case.gap is not None:
+        out.append("material.rho > 0 (inertia across the gap)")
+    if m.density is not None and m.density.mode == "mobile":
+        out.append("material.density.mode: mobile")
+    elif m.density is not None and m.density.profile.type != "uniform":
+        out.append(f"material.density.profile.type: {m.density.profile.type}")
+    for wall in ("lower", "upper"):
+        if getattr(m.meso.wall_T_m, wall) is not None:
+            out.append(f"material.meso.wall_T_m.{wall}")
+    if case.initial.perturbation is not None:
+        out.append("initial.perturbation")
+    for k in ("eps_e", "eps_d", "T_m"):
+        val = getattr(case.initial, k)
+        if isinstance(val, s.Profile) and val.type != "uniform":
+            out.append(f"initial.{k}.type: {val.type}")
+    if case.drive.control == "stress" and case.drive.wall_mass > 0:
+        out.append("drive.wall_mass > 0")
+    for name in ("band_width", "decay_length", "wave"):
+        if getattr(case.analysis, name) is not None:
+            out.append(f"analysis.{name} (a profile analysis)")
+    return out
+
+
+# θ_reg of the power-law smoothing (relative error (1 − n/2)θ_reg/θ, slope θ_reg^{n/2−1} at θ = 0).
+# ODE core: 1e-60 is exact to round-off for θ > 1e-44, and CVODE takes the same steps on every shipped
+# uniform case (black-box QA: 1e-16 put a power-law flow curve +29 % off at γ̇ = 1e-8 and −90 % at 1e-10,
+# and kept a state at rest that Eq. (51) fluidizes from T_m = 1e-9). Gap: the solid's θ → 0 makes the
+# slope matter — 1e-24 took 4.3x the steps of 1e-16 on the nonlocal-fluidization case at P2.
+THETA_REG_UNIFORM = 1e-60
+THETA_REG_GAP = 1e-16
+
+
+def runs_on_ode_core(case: s.Case) -> bool:
+    """The case runs on the uniform ODE core (the rule of `tegap.run.choose_solver`)."""
+    if case.flow_curve is not None or case.solver == "uniform":
+        return True
+    return case.solver == "auto" and case.gap is None and is_uniform(case)
+
+
+def resolve_defaults(case: s.Case) -> s.Case:
+    """Defaults that depend on the solver the case runs on (shown resolved by `tegap check`)."""
+    r = case.material.relaxation
+    if r.theta_reg is not None:
+        return case
+    reg = THETA_REG_UNIFORM if runs_on_ode_core(case) else THETA_REG_GAP
+    mat = dataclasses.replace(case.material, relaxation=dataclasses.replace(r, theta_reg=reg))
+    return dataclasses.replace(case, material=mat)
+
+
+def is_uniform(case: s.Case) -> bool:
+    """True when nothing varies in y: the ODE core can run it (MODEL.md §3)."""
+    return not uniform_blockers(case)

@@ -209,6 +209,13 @@ def _cmd_run(
         return 0
     from tegap.run import already_finished, run_case
 
+    if getattr(args, "scheduler", None):
+        logging.getLogger("tegap").warning(
+            "--scheduler %s is used by sweeps only; %s has no sweep: section, so it runs here",
+            args.scheduler,
+            args.case,
+        )
+
     out = out_dir
     _check_out_dir(out)
     if args.resume and already_finished(case, out) is not None:

@@ -57,8 +57,8 @@ class Progress:
 
     def frame(self, frame: Frame) -> None:
         self.count += 1
-        if interrupt.requested() and not self.checkpointed:
-            raise interrupt.Interrupted(t=frame.t)
+        if interrupt.requested() and not self.checkpointed and frame.t < self.t_end:
+            raise interrupt.Interrupted(t=frame.t)  # (the frame at t_end completes the run)
         if self.quiet:
             return
         frac = min(1.0, frame.t / self.t_end) if self.t_end > 0 else 1.0
@@ -172,13 +172,14 @@ def run_case(
 
 
 def _report_analyses(name: str, analysis: dict) -> None:
-    """An analysis that failed ('error') or does not apply ('reason') is said on stderr too, not only
-    in summary.json (QA 7c: a 2-point window, no interface, a profile that does not decay all
-    printed 'ok')."""
+    """An analysis that failed ('error'), does not apply ('reason') or is doubtful ('warning') is said
+    on stderr once, here, not only in summary.json (QA 7c: a 2-point window, no interface, a profile
+    that does not decay all printed 'ok'; the analyses themselves do not log, since one may call
+    another — decay_length finds band edges with band_width — and a warning printed twice)."""
     for key, entry in analysis.items():
         if not isinstance(entry, dict):
             continue
-        for kind in ("error", "reason"):
+        for kind in ("error", "reason", "warning"):
             if entry.get(kind):
                 log.warning("%s: analysis.%s: %s", name, key, entry[kind])
 

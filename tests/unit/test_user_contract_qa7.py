@@ -377,3 +377,91 @@ def test_tolerance_and_grading_outside_what_a_double_can_do_are_refused(tmp_path
         "check", _base_yaml(tmp_path, "gap: {L: 1.0, elements: 4}\n"), "--set", f"{key}={value}"
     )
     assert r.returncode == 2 and key in r.stderr and "out of range" in r.stderr
+
+
+# ---------------------------------------------------------------- QA 7d: the re-run's leftovers
+def test_a_huge_integer_omega_without_t_end_is_bad_input(tmp_path):
+    """t_end = periods·2π/ω is derived before the schema checks ω: float(10**400) raised
+    OverflowError there ('internal error', exit 1)."""
+    path = _base_yaml(tmp_path)
+    text = (
+        (tmp_path / "c.yaml").read_text().replace("drive: {value: 1.0}\ntime: {t_end: 1.0}\n", "")
+    )
+    (tmp_path / "c.yaml").write_text(
+        text + f"drive: {{oscillation: {{amplitude: 0.1, omega: {BIG_INT}, periods: 2}}}}\n"
+    )
+    r = _tegap("check", path)
+    assert r.returncode == 2 and "drive.oscillation.omega" in r.stderr, r.stderr
+
+
+def test_notes_for_inertia_on_the_default_mesh_and_scheduler_without_sweep(tmp_path):
+    """solver: gap on a uniform-form case with rho > 0: inertia acts across the default L = 1 (QA 7a:
+    2.9 relative in T_m against the uniform core), now a note; --scheduler on a case without a
+    sweep was silently ignored, now a warning."""
+    path = _base_yaml(tmp_path)
+    r = _tegap("check", path, "--set", "solver=gap", "--set", "material.rho=1.0")
+    assert r.returncode == 0 and "inertia acts across the uniform limit's L = 1" in r.stdout
+    r = _tegap("run", path, "--out", str(tmp_path / "o"), "--no-plots", "--scheduler", "tcp://x:1")
+    assert r.returncode == 0 and "--scheduler tcp://x:1 is used by sweeps only" in r.stderr
+
+
+def test_analysis_warnings_are_printed_once(tmp_path):
+    """decay_length finds band edges with band_width, which logged its 'homogeneous' warning a
+    second time; the driver now prints each analysis's warning once."""
+    path = _base_yaml(tmp_path, "analysis: {band_width: {}, decay_length: {}}\n")
+    r = _tegap("run", path, "--out", str(tmp_path / "o"), "--no-plots", "--quiet")
+    assert r.returncode == 0, r.stderr
+    assert r.stderr.count("the flow is homogeneous") == 1
+
+
+def test_an_interrupt_stops_the_uniform_core_at_once():
+    """SIGTERM was honoured at output times only on the ODE core, which has no checkpoint to reach
+    (a 10 000-leg protocol ran on for 5 min): it now stops at the next step."""
+    from tegap import interrupt
+    from tegap.config import case_from_dict
+    from tegap.uniform import solve
+
+    raw = {
+        "name": "x",
+        "material": {
+            "K": 1.0,
+            "eta": 0.1,
+            "relaxation": {"law": "constant", "tau": 1.0},
+            "meso": {"r_m": 1.0},
+        },
+        "drive": {"value": 1.0},
+        "time": {"t_end": 100.0},
+        "output": {"times": {"list": [100.0]}, "plots": False},
+    }
+
+    class StopAfterFirstFrame:
+        def start(self, meta):
+            pass
+
+        def frame(self, frame):
+            interrupt.request()  # the signal arrives just after the t = 0 frame
+
+    try:
+        with pytest.raises(interrupt.Interrupted) as err:
+            solve(case_from_dict(raw), StopAfterFirstFrame())
+        assert 0.0 < err.value.t < 100.0
+    finally:
+        interrupt.clear()
+
+
+def test_the_frame_at_t_end_completes_a_run_even_after_an_interrupt():
+    """The frame at t_end turned a run that had reached its end into 'interrupted' (QA 7d)."""
+    from types import SimpleNamespace
+
+    from tegap import interrupt
+    from tegap.run import Progress
+
+    p = Progress(quiet=True)
+    p.start(SimpleNamespace(case=SimpleNamespace(time=SimpleNamespace(t_end=2.0), name="x")))
+    interrupt.request()
+    try:
+        p.frame(SimpleNamespace(t=2.0))  # the last frame: no raise
+        with pytest.raises(interrupt.Interrupted):
+            p.frame(SimpleNamespace(t=1.0))
+    finally:
+        interrupt.clear()

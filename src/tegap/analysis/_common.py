@@ -119,7 +119,6 @@ def periods_note(t: np.ndarray, omega: float, periods: float) -> dict[str, Any]:
     if covered >= periods * (1.0 - 1e-9):
         return {"periods_used": periods}
     msg = f"the record covers {covered:.3g} periods, fewer than the {periods:g} asked (start-up included)"
-    log.warning("%s", msg)
     return {"periods_used": used, "warning": msg}
 
 

@@ -225,5 +225,4 @@ def _homogeneity(g: np.ndarray, level: float, g_band: float, g_solid: float) -> 
         )
     else:
         return {}
-    log.warning("band_width: %s", msg)
     return {"homogeneous": True, "warning": msg}

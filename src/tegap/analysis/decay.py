@@ -164,7 +164,6 @@ def decay_length(
         )
     if warnings:
         out["warning"] = "; ".join(warnings)
-        log.warning("decay_length: %s", out["warning"])
     return clean(out)
 
 

@@ -104,7 +104,6 @@ def _with_gap_homogeneity(
             f"{float(np.min(amp)):.3g}–{top:.3g} ({100 * spread:.3g} % > {100 * GAP_RATE_SPREAD:g} %), "
             "so the strain from V/(2L) is not the local strain: G′, G″ are apparent moduli of the gap"
         )
-        log.warning("moduli: %s", msg)
         out["warning"] = f"{res['warning']}; {msg}" if "warning" in res else msg
     return out
 

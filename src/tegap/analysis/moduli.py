@@ -144,7 +144,6 @@ def _measure(
         out["periodicity"] = check
     if notes:
         out["warning"] = "; ".join(notes)
-        log.warning("moduli: %s", out["warning"])
     return clean(out)
 
 

@@ -120,7 +120,6 @@ def wave(
     warnings += _fit_doubts(r2_a, r2_p)
     if warnings:
         out["warning"] = "; ".join(warnings)
-        log.warning("wave: %s", out["warning"])
     return clean(out)
 
 

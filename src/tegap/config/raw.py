@@ -28,7 +28,7 @@ def fill_time(raw: dict) -> dict:
         if isinstance(time, dict) and "t_end" not in time:
             try:
                 time["t_end"] = float(osc["periods"]) * 2 * math.pi / float(osc["omega"])
-            except (TypeError, ValueError, KeyError, ZeroDivisionError):
+            except (TypeError, ValueError, KeyError, ZeroDivisionError, OverflowError):
                 pass  # the schema reports the bad oscillation keys
     fc = raw.get("flow_curve")
     if isinstance(fc, dict) and (time is None or (isinstance(time, dict) and "t_end" not in time)):

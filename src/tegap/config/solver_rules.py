@@ -37,6 +37,12 @@ def case_notes(case: s.Case) -> list[str]:
             f"material.rho = {m.rho:g} has no effect in uniform shear (homogeneous flow: ∂σ/∂y = 0, "
             "no inertia); give a gap: section to resolve inertia across a gap"
         )
+    if m.rho > 0 and case.gap is None and not runs_on_ode_core(case):
+        notes.append(
+            f"material.rho = {m.rho:g} on the gap solver without a gap: section: inertia acts "
+            f"across the uniform limit's L = {UNIFORM_GAP_L:g} (V = 2γ̇L), so the result depends "
+            "on that L and differs from the uniform core's; give a gap: section to choose it"
+        )
     if case.solver == "auto" and case.gap is None and case.flow_curve is None:
         blockers = uniform_blockers(case)
         if blockers:

@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from sksundae.cvode import CVODE
 
+from tegap import interrupt
 from tegap.errors import RunFailure
 from tegap.uniform.system import UniformSystem
 
@@ -157,6 +158,8 @@ def integrate_leg(
                 kind="too_many_steps",
             )
         check_state(system, t_now, res.y, atol)
+        if interrupt.requested():  # no checkpoint on the ODE core: stop at this step, outputs kept
+            raise interrupt.Interrupted(t=t_now)
         while k < len(pending) and pending[k] <= t_now * (1 + 1e-15) + 1e-300:
             tk = pending[k]
             if math.isclose(tk, t_now, rel_tol=1e-14, abs_tol=1e-300):

@@ -194,7 +194,8 @@ def test_check_validates_every_sweep_point(tmp_path):
     [
         ("zz: &a [*a]\n", "a YAML alias refers to itself"),
         ("zz: " + "[" * 100 + "]" * 100 + "\n", "nested deeper than 64 levels"),
-        ("zz: " + "[" * 3000 + "]" * 3000 + "\n", "nest"),  # libyaml: "exceeded maximum nesting depth"
+        # libyaml's own limit says "exceeded maximum nesting depth"
+        ("zz: " + "[" * 3000 + "]" * 3000 + "\n", "nest"),
     ],
 )
 def test_recursive_or_deep_yaml_is_bad_input(tmp_path, text, said):

@@ -349,3 +349,16 @@ def test_flow_curve_flags_the_decreasing_branch():
     assert "decreasing branch" in out["warning"]
     mono = [{"gamma_dot": g, "sigma": 0.1 + 0.02 * g} for g in rates]
     assert "decreasing_branch" not in _checks(mono, [0.0] * len(rows), "steady")
+
+
+def test_moduli_from_one_whole_period_say_periodicity_was_not_checked():
+    """QA 7d: a record of 1.2 periods (1 whole) gave G′, G″ with no periodicity block and no word
+    that periodicity could not be checked. A pure harmonic: G = σ̂/γ̂ = 3 + 2i exactly (Eq. (50) form)."""
+    omega = 2.0
+    t = np.linspace(0.0, 1.2 * 2 * np.pi / omega, 400)
+    strain = 0.1 * np.sin(omega * t)
+    stress = 0.1 * (3.0 * np.sin(omega * t) + 2.0 * np.cos(omega * t))
+    out = moduli(t, strain, stress, omega, periods=1.0)
+    assert out["G1"] == pytest.approx(3.0, rel=1e-6) and out["G2"] == pytest.approx(2.0, rel=1e-6)
+    assert "periodicity" not in out
+    assert "periodicity not checked" in out["warning"]

@@ -92,7 +92,10 @@ def _period_check(
     T = 2.0 * math.pi / omega
     k = max(1, math.floor(used + 1e-9) - 1)  # periods between the two compared
     if (float(t[-1]) - float(t[0])) < (k + 1) * T * (1.0 - 1e-9):
-        return {}, []
+        return {}, [  # QA 7d: one whole period gave no periodicity block and said nothing
+            "periodicity not checked: the record holds fewer than two whole periods (run more "
+            "periods to see that the response is periodic)"
+        ]
     G_last = _project(t, rate, stress, omega, 1.0, strain)
     before = t <= float(t[-1]) - k * T * (1.0 - 1e-9)
     G_prev = _project(t[before], rate[before], stress[before], omega, 1.0, strain)

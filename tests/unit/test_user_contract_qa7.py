@@ -11,6 +11,14 @@ import pytest
 
 from .test_cli import _case, _tegap
 
+# A polymer-like material (constant τ): the plain uniform case several tests build on.
+POLYMER = {
+    "K": 1.0,
+    "eta": 0.1,
+    "relaxation": {"law": "constant", "tau": 1.0},
+    "meso": {"r_m": 1.0},
+}
+
 # An aging material (Eq. (40), K = K0(1 + Δ) while T_m = 0) with the aging meso law Eq. (41) under a
 # constant stress, from ε = 0, T_m = 0.
 AGING_STRESS = {
@@ -79,13 +87,7 @@ def test_density_in_uniform_shear_is_noted():
 
     raw = {
         "name": "rho",
-        "material": {
-            "K": 1.0,
-            "eta": 0.1,
-            "rho": 1.0,
-            "relaxation": {"law": "constant", "tau": 1.0},
-            "meso": {"r_m": 1.0},
-        },
+        "material": copy.deepcopy(POLYMER) | {"rho": 1.0},
         "drive": {"control": "rate", "value": 0.5},
         "time": {"t_end": 1.0},
     }
@@ -171,12 +173,7 @@ def test_check_validates_every_sweep_point(tmp_path):
     it and `run` then refused it (QA 7b: 17 sweep variants per shipped case)."""
     raw = {
         "name": "x",
-        "material": {
-            "K": 1.0,
-            "eta": 0.1,
-            "relaxation": {"law": "constant", "tau": 1.0},
-            "meso": {"r_m": 1.0},
-        },
+        "material": copy.deepcopy(POLYMER),
         "drive": {"value": 1.0},
         "time": {"t_end": 1.0},
         "sweep": {"material.K": [1.0, -1.0]},
@@ -425,12 +422,7 @@ def test_an_interrupt_stops_the_uniform_core_at_once():
 
     raw = {
         "name": "x",
-        "material": {
-            "K": 1.0,
-            "eta": 0.1,
-            "relaxation": {"law": "constant", "tau": 1.0},
-            "meso": {"r_m": 1.0},
-        },
+        "material": copy.deepcopy(POLYMER),
         "drive": {"value": 1.0},
         "time": {"t_end": 100.0},
         "output": {"times": {"list": [100.0]}, "plots": False},

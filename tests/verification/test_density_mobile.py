@@ -11,6 +11,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -24,7 +26,7 @@ from tegap.gap.solve import run_problem
 from tegap.gap.stepper import bandwidth
 from tegap.results import Recorder
 
-CASE = "cases/gap/density-band.yaml"
+CASE = Path(__file__).resolve().parents[2] / "cases" / "gap" / "density-band.yaml"
 
 
 def _rest_case(**dens) -> dict:

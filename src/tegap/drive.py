@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import bisect
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cached_property
 
 import numpy as np
@@ -25,6 +25,7 @@ class DriveSignal:
     pieces: tuple[tuple[float, float, str, float, float], ...] = ()
     osc: tuple[float, float, float, float] | None = None
     before: float = 0.0  # value for t < 0 (the pre-jump state)
+    closed_at: float | None = None  # `until`: at t ≥ closed_at the left limit there (a leg's end)
 
     @classmethod
     def from_config(cls, drive, scale: float = 1.0) -> DriveSignal:
@@ -53,6 +54,19 @@ class DriveSignal:
         before = drive.initial_value * scale if drive.initial_value is not None else 0.0
         return cls(drive.control, tuple(pieces), None, before)
 
+    def until(self, t_end: float) -> DriveSignal:
+        """The signal as an integrator leg that ends at `t_end` must see it: unchanged before t_end, its
+        left limit at t_end (a jump there belongs to the next leg). Without this the last step of a leg
+        was evaluated with the value after the jump (`value` is right-continuous)."""
+        return replace(self, closed_at=float(t_end))
+
+    def _left_piece(self, t: float) -> int:
+        """Index of the piece holding t⁻ (t0 < t), −1 at or before the first start."""
+        return bisect.bisect_left(self._table[0], t) - 1
+
+    def _closed(self, t: float) -> bool:
+        return self.closed_at is not None and bool(self.pieces) and t >= self.closed_at
+
     @cached_property
     def _table(
         self,
@@ -80,13 +94,18 @@ class DriveSignal:
             return float(out) if np.ndim(out) == 0 else out
         if np.ndim(t) == 0:
             tt = float(t)
-            if tt < 0:
+            closed = self._closed(tt)
+            if closed:
+                tt = self.closed_at
+            if tt < 0 or (closed and tt <= 0):
                 return float(self.before)
-            i = self._piece(tt)
+            i = self._left_piece(tt) if closed else self._piece(tt)
             t0, t1, kind, a, b = self.pieces[max(i, 0)]
-            if i < 0 or tt >= t1:
+            if i < 0 or tt > t1 or (tt == t1 and not closed):
                 return float(b)
             return float(a + (b - a) * (tt - t0) / (t1 - t0)) if kind == "ramp" else float(a)
+        if self.closed_at is not None:
+            return np.vectorize(self.value, otypes=[float])(t)
         _, t0s, t1s, a_s, b_s, ramp = self._table
         t_arr = np.asarray(t, dtype=float)
         i = np.clip(np.searchsorted(t0s, t_arr, side="right") - 1, 0, None)
@@ -101,11 +120,14 @@ class DriveSignal:
         if self.osc is not None:
             mean, amp, om, ph = self.osc
             return -amp * om * math.sin(om * t + ph)
-        i = self._piece(t)
+        closed = self._closed(t)
+        if closed:
+            t = self.closed_at
+        i = self._left_piece(t) if closed else self._piece(t)
         if i < 0:
             return 0.0
         t0, t1, kind, a, b = self.pieces[i]
-        if not t < t1 or kind == "hold":
+        if t > t1 or (t == t1 and not closed) or kind == "hold":
             return 0.0
         return (b - a) / (t1 - t0)
 

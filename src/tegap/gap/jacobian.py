@@ -449,7 +449,7 @@ class JacobianPlan:
         for k in self._keys:
             o = self._offset[k]
             d[o : o + self._npoints[k]] = c[k]  # a number broadcasts
-        drive = float(P.drive.value(t))
+        drive = float(R.drive.value(t))
         if P.control == "rate":
             if sigma_L is None:
                 sigma_L = float(R.evaluate(t, y, yp)[1]["sigma_L"])

@@ -55,6 +55,9 @@ class Residual:
 
     def __init__(self, P: GapProblem) -> None:
         self.P = P
+        # the wall drive as the current integrator leg sees it (`Stepper.run` sets P.drive.until(leg
+        # end): its left limit at the leg's end, so the leg's last step does not see the next value)
+        self.drive = P.drive
         lay = P.layout
         self.v0, self.vL = lay.v_lower, lay.v_upper
         self.theta_dir = [
@@ -101,7 +104,7 @@ class Residual:
             ypm[...] = yp
         ypm[self.v0] = 0.0
         if self.P.control == "rate":
-            ypm[self.vL] = self.P.drive.rate(t)
+            ypm[self.vL] = self.drive.rate(t)
         for i, _, _ in self.theta_dir:
             ypm[i] = 0.0
         for i in self.q_dir:
@@ -171,7 +174,7 @@ class Residual:
 
         # walls
         sigma_L = float(r[self.vL])
-        drive = float(P.drive.value(t))
+        drive = float(self.drive.value(t))
         if P.control == "rate":
             r[self.vL] = y[self.vL] - drive
             power = drive * sigma_L

@@ -407,6 +407,8 @@ class Stepper:
         yp = np.array(yp, dtype=float)
         for k, leg in enumerate(legs):
             t0 = float(leg[0])
+            # the drive as this leg sees it: the new value at its start, the left limit at its end
+            self.R.drive = P.drive.until(float(leg[-1]))
             y_old = y.copy()
             self._set_walls(t0, y)
             if first and k == 0:

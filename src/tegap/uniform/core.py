@@ -128,7 +128,7 @@ def solve(case, observer) -> Final:
     drift = [0.0]
     event_fn = _yield_event(system, case)
 
-    def emit(t: float, yk: np.ndarray) -> None:
+    def emit(t: float, yk: np.ndarray, system: UniformSystem = system) -> None:
         sc = frame_scalars(system, t, yk, budget)
         if system.lay.stress:
             d = abs(sc["sigma_e"] + system.eta * sc["gamma_dot"] - sc["sigma"])
@@ -141,22 +141,23 @@ def solve(case, observer) -> Final:
     legs = segments(t_out, drive.breakpoints(case.time.t_end))
     y = _reimpose_rate(system, 0.0, y)
     emit(0.0, y)
-    t_last = 0.0
+    t_last, last_system = 0.0, system
     extra: dict = {}
     for k, leg in enumerate(legs):
         y = _reimpose_rate(system, float(leg[0]), y)
         if k > 0 and is_out(float(leg[0])):
             emit(float(leg[0]), y)  # a frame at a jump carries the state after it (as the gap's)
         t_jump = float(leg[-1]) if k < len(legs) - 1 else None
+        leg_system = system.on_leg(float(leg[-1]))  # the drive's left limit at the leg's end
 
-        def on_output(t: float, yk: np.ndarray, t_jump=t_jump) -> None:
+        def on_output(t: float, yk: np.ndarray, t_jump=t_jump, leg_system=leg_system) -> None:
             if t_jump is not None and t == t_jump:
                 return  # the leg's end is the next leg's start: emitted there, after the jump
-            emit(t, yk)
+            emit(t, yk, leg_system)
 
         with captured(log):
             res = integrate_leg(
-                system,
+                leg_system,
                 y,
                 leg,
                 time=case.time,
@@ -164,10 +165,10 @@ def solve(case, observer) -> Final:
                 on_output=on_output,
                 event=event_fn,
             )
-        y, t_last = res.y_end, res.t_end
+        y, t_last, last_system = res.y_end, res.t_end, leg_system
         if res.event is not None:
-            s = system.decode(t_last, y)
-            sig_e = system.sigma_e(s)[0]
+            s = leg_system.decode(t_last, y)
+            sig_e = leg_system.sigma_e(s)[0]
             sigma = s.sigma_drive if s.sigma_drive is not None else sig_e + system.eta * s.gamma_dot
             extra["static_yield"] = {
                 "t": t_last,
@@ -178,9 +179,9 @@ def solve(case, observer) -> Final:
                 "gamma_dot": s.gamma_dot,
             }
             log.info("static yield at t = %.6g, sigma = %.6g", t_last, sigma)
-            emit(t_last, y)
+            emit(t_last, y, leg_system)
             break
-    return _finish(system, budget, y, t_last, stats, wall0, drift[0], extra, observer)
+    return _finish(last_system, budget, y, t_last, stats, wall0, drift[0], extra, observer)
 
 
 def _finish(system, budget, y, t_last, stats, wall0, drift, extra, observer) -> Final:

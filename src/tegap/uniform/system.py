@@ -29,6 +29,7 @@ are central/forward differences of the same MaterialModel functions.
 
 from __future__ import annotations
 
+import copy
 import math
 from dataclasses import dataclass
 
@@ -116,6 +117,13 @@ class UniformSystem:
         self.lay = Layout(bool(mm.corotational), bool(stress))
         self.E_scale = float(E_scale)
         self.eta = float(mm.eta)
+
+    def on_leg(self, t_end: float) -> UniformSystem:
+        """This system on an integrator leg ending at `t_end`: the drive's left limit there
+        (`DriveSignal.until`), so the leg's last step does not see the next leg's value."""
+        leg = copy.copy(self)
+        leg.drive = self.drive.until(t_end)
+        return leg
 
     # ------------------------------------------------------------------ decode
     def theta_of(self, y: np.ndarray) -> float:

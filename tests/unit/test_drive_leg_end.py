@@ -75,9 +75,8 @@ def test_run_ending_at_a_protocol_boundary_reports_the_pre_jump_drive(control):
     key = "gamma_dot" if control == "rate" else "sigma"
     assert last[key] == 0.5
     assert fin.final[key] == 0.5
-    # the reported σ is the state's: σ^e + ηγ̇ (under stress control the ODE core's constraint drifts)
-    if control == "rate":
-        assert last["sigma"] == pytest.approx(last["sigma_e"] + 0.1 * last["gamma_dot"], rel=1e-12)
+    # the reported σ is the state's: σ^e + ηγ̇
+    assert last["sigma"] == pytest.approx(last["sigma_e"] + 0.1 * last["gamma_dot"], rel=1e-12)
 
 
 @pytest.mark.parametrize("control", ["rate", "stress"])

@@ -183,7 +183,8 @@ def test_bifurcation_above_threshold_flows():
     _, fin = run("bifurcation-power1.yaml", "drive.value=10.5", "time.t_end=8000")
     expected = au.bifurcation_final_rate(10.5, 100.0, 0.1, 0.01)
     assert expected == pytest.approx(50.0)
-    assert fin.final["gamma_dot"] == pytest.approx(expected, rel=1e-6)
+    # rel 1e-8 (measured −7e-10 at rtol 1e-9; −5e-8 while γ̇ was carried with a drifting constraint)
+    assert fin.final["gamma_dot"] == pytest.approx(expected, rel=1e-8)
 
 
 def test_bifurcation_corotational_threshold():
@@ -196,8 +197,9 @@ def test_bifurcation_corotational_threshold():
         "time.t_end=8000",
     )
     expected = au.bifurcation_final_rate(9.9, 100.0, eps_c, 0.01)
-    # rel 1e-5: γ̇ = (σ − σ^e)/η amplifies the tolerance-level error of σ^e by σ/(σ − Kε^c) ≈ 35
-    assert fin.final["gamma_dot"] == pytest.approx(expected, rel=1e-5)
+    # rel 1e-7: γ̇ = (σ − σ^e)/η amplifies the tolerance-level error of σ^e by σ/(σ − Kε^c) ≈ 35
+    # (measured 1.3e-8 at rtol 1e-9; −1.1e-6 while the constraint σ^e + ηγ̇ = Σ drifted)
+    assert fin.final["gamma_dot"] == pytest.approx(expected, rel=1e-7)
     assert fin.final["gamma_dot"] == pytest.approx(28.4615, rel=1e-5)
 
 
@@ -208,7 +210,8 @@ def _hybrid_root(sigma: float) -> float:
 
 def test_bifurcation_hybrid_branches():
     _, up = run("bifurcation-hybrid.yaml", "drive.value=10.5", "time.t_end=8000")
-    assert up.final["gamma_dot"] == pytest.approx(_hybrid_root(10.5), rel=1e-4)
+    # measured −2.5e-10 at rtol 1e-9 (−5.5e-7 while the constraint σ^e + ηγ̇ = Σ drifted)
+    assert up.final["gamma_dot"] == pytest.approx(_hybrid_root(10.5), rel=1e-8)
     _, down = run("bifurcation-hybrid.yaml", "drive.value=9.5", "time.t_end=3000")
     assert down.final["gamma_dot"] < 1e-3
     assert down.final["eps_e"] == pytest.approx(0.095, rel=1e-4)

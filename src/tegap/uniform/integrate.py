@@ -21,6 +21,7 @@ from sksundae.cvode import CVODE
 
 from tegap import interrupt
 from tegap.errors import RunFailure
+from tegap.uniform.reduced import reduction
 from tegap.uniform.system import UniformSystem
 
 log = logging.getLogger(__name__)
@@ -104,16 +105,23 @@ def integrate_leg(
     if t1 <= t0:
         return LegResult(np.array(y0, dtype=float), t0)
 
+    red = reduction(system)  # stress control, σ^e linear in ε: ε from the constraint
+    if red is None:
+        model, atols, full, z0 = system, atol_vector(system, atol), _same, y0
+    else:
+        model, atols = red, red.reduce(atol_vector(system, atol))
+        full, z0 = red.expand, red.reduce(y0)
+
     def rhs(t, y, yp):
-        yp[:] = system.rhs(t, y)
+        yp[:] = model.rhs(t, y)
 
     def jac(t, y, yp, JJ):
-        JJ[:, :] = system.jac(t, y)
+        JJ[:, :] = model.jac(t, y)
 
     options = dict(
         method="BDF",
         rtol=rtol,
-        atol=atol_vector(system, atol),
+        atol=atols,
         linsolver="dense",
         jacfn=jac,
         max_num_steps=max_steps,
@@ -123,13 +131,13 @@ def integrate_leg(
     if event is not None:
 
         def eventsfn(t, y, ev):
-            ev[0] = event(t, y)
+            ev[0] = event(t, full(t, y))
 
         eventsfn.terminal = [True]
         eventsfn.direction = [-1]
         options.update(eventsfn=eventsfn, num_events=1)
     solver = CVODE(rhs, **options)
-    solver.init_step(t0, np.array(y0, dtype=float))
+    solver.init_step(t0, np.array(z0, dtype=float))
     pending = [float(t) for t in times[1:]]
     k = 0
     res = None
@@ -157,27 +165,33 @@ def integrate_leg(
                 t=t_now,
                 kind="too_many_steps",
             )
-        check_state(system, t_now, res.y, atol)
+        y_now = full(t_now, np.array(res.y, dtype=float))
+        check_state(system, t_now, y_now, atol)
         if interrupt.requested():  # no checkpoint on the ODE core: stop at this step, outputs kept
             raise interrupt.Interrupted(t=t_now)
         while k < len(pending) and pending[k] <= t_now * (1 + 1e-15) + 1e-300:
             tk = pending[k]
             if math.isclose(tk, t_now, rel_tol=1e-14, abs_tol=1e-300):
-                yk = np.array(res.y, dtype=float)
+                yk = y_now
             else:
-                yk = np.array(solver.step(tk).y, dtype=float)
+                yk = full(tk, np.array(solver.step(tk).y, dtype=float))
             on_output(tk, yk)
             k += 1
             since_output = 0
         if res.status == 2:  # event
             stats.rhs_evals += int(res.nfev)
             stats.jac_evals += int(res.njev)
-            return LegResult(np.array(res.y, dtype=float), t_now, event={"t": t_now})
+            return LegResult(y_now, t_now, event={"t": t_now})
         if t_now >= t1 or res.status == 1:
             break
     stats.rhs_evals += int(res.nfev)
     stats.jac_evals += int(res.njev)
+    y_end = full(float(res.t), np.array(res.y, dtype=float))
     while k < len(pending):  # tstop reached within round-off of the last output time
-        on_output(pending[k], np.array(res.y, dtype=float))
+        on_output(pending[k], y_end)
         k += 1
-    return LegResult(np.array(res.y, dtype=float), float(res.t))
+    return LegResult(y_end, float(res.t))
+
+
+def _same(t: float, y: np.ndarray) -> np.ndarray:
+    return np.array(y, dtype=float)

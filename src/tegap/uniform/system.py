@@ -16,7 +16,9 @@ Unknowns (indices in `Layout`):
   Carrying γ̇ (instead of evaluating (Σ − σ^e)/η) keeps its accuracy when σ^e → Σ (the bifurcation's
   rest branch, where Σ − Kε cancels); carrying it as q = γ̇/T_m keeps the ratio γ̇²/θ of the u equation
   accurate when both γ̇ and T_m vanish (MODEL.md §6: "ln θ and γ̇/T_m stay well behaved"). The algebraic
-  relation σ^e + ηγ̇ = Σ is an invariant, re-imposed at every leg start; its drift is reported.
+  relation σ^e + ηγ̇ = Σ is an invariant, re-imposed at every leg start; its drift is reported. For
+  linear and aging elasticity `tegap.uniform.reduced` integrates this system without ε, taken from the
+  constraint instead, so the relation holds to round-off (the invariant is neutral: it drifted).
 * quadratures (no feedback into the state), per unit volume and divided by `E_scale`: work in ∫2σγ̇,
   ∫|2σγ̇|, the dissipations ∫D_el, ∫D_m, ∫D_h and the aging source ∫S_K (MODEL.md §2.7,
   `MaterialModel.dissipation`, `MaterialModel.aging_source`), and the total strain γ = ∫γ̇ dt.

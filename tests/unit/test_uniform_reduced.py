@@ -1,0 +1,73 @@
+"""`tegap.uniform.reduced`: ε from σ^e + ηγ̇ = Σ, the reduced Jacobian, and where it applies."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tegap.config import case_from_dict
+from tegap.drive import DriveSignal
+from tegap.uniform.core import make_system
+from tegap.uniform.reduced import EpsFromStress, reduction
+
+MATERIAL = {
+    "K": 3.0,
+    "eta": 0.2,
+    "relaxation": {"law": "power", "n": 1.0, "lambda": 2.0},
+    "meso": {"r_m": 1.5, "f": 1.3},
+}
+VARIANTS = {
+    "small": {},
+    "corot-hb": {
+        "corotational": True,
+        "relaxation": {"law": "herschel_bulkley", "lambda1": 2.0, "T0": 0.5, "n": 0.5},
+    },
+    "aging": {"elasticity": {"law": "aging", "Delta": 0.7, "alpha": 1.2, "T1": 0.8}},
+}
+
+
+def _system(material: dict, control: str = "stress"):
+    raw = {
+        "name": "red",
+        "material": material,
+        "drive": {"control": control, "protocol": [{"until": 1.0, "ramp_to": 2.0}]},
+        "time": {"t_end": 1.0},
+    }
+    case = case_from_dict(raw)
+    return make_system(case, DriveSignal.from_config(case.drive))
+
+
+@pytest.mark.parametrize("variant", sorted(VARIANTS))
+def test_reduced_jacobian_matches_central_differences(variant, rng):
+    system = _system({**MATERIAL, **VARIANTS[variant]})
+    red = reduction(system)
+    assert isinstance(red, EpsFromStress)
+    lay = system.lay
+    for _ in range(3):
+        y = system.pack(0.0, rng.uniform(0.0, 0.3), rng.uniform(0.2, 2.0), rng.uniform(-1.0, 1.0))
+        t = rng.uniform(0.1, 0.9)
+        z = red.reduce(y)
+        # ε from the constraint: σ^e(ε) + ηγ̇ = Σ(t) to round-off
+        s = system.decode(t, red.expand(t, z))
+        assert system.sigma_e(s)[0] + system.eta * s.gamma_dot == pytest.approx(
+            float(system.drive.value(t)), rel=1e-13, abs=1e-15
+        )
+        J = red.jac(t, z)
+        fd = np.zeros_like(J)
+        for j in range(red.n):
+            h = 1e-6 * max(1.0, abs(z[j]))
+            zp, zm = z.copy(), z.copy()
+            zp[j] += h
+            zm[j] -= h
+            fd[:, j] = (red.rhs(t, zp) - red.rhs(t, zm)) / (2 * h)
+        ns = lay.n_state - 1
+        scale = np.max(np.abs(fd[:ns, :ns])) + 1.0
+        assert np.max(np.abs(J[:ns, :ns] - fd[:ns, :ns])) < 1e-6 * scale, variant
+        assert np.allclose(J[ns:, :ns], fd[ns:, :ns], rtol=1e-4, atol=1e-5 * scale)
+
+
+def test_reduction_applies_to_stress_control_with_linear_stress_only():
+    assert reduction(_system(MATERIAL)) is not None
+    assert reduction(_system(MATERIAL, control="rate")) is None
+    quartic = {**MATERIAL, "elasticity": {"law": "quartic", "K2": 2.0}}
+    assert reduction(_system(quartic)) is None  # ε(σ^e) would be a cubic's root, singular at yield

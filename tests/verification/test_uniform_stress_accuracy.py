@@ -1,0 +1,87 @@
+"""Uniform core under stress control against an independent Radau solution of MODEL.md §3.
+
+Reference: `solve_ivp(method='Radau')` of the uniform equations written here — Eq. (12)/(3a) for the
+strain, Eq. (8) for θ = T_m², 1/τ = λT_m (Eq. (11), n = 1), γ̇ = (Σ − Kε)/η eliminated exactly — from
+T_m = 0.1, ε = 0 under Σ = 0.5 (a fast start from γ̇ = 5 to a flowing steady state γ̇ = 5/3).
+
+With γ̇ carried as an ODE unknown, σ^e + ηγ̇ = Σ was only an invariant, neutral along the family of
+steady states: the local errors added up along it and γ̇ ended 165× rtol off at rtol 1e-8 (QA 7a;
+`tegap.uniform.reduced`). Now ε comes from the constraint, which holds to round-off, and the error
+of the fast start decays as the exact solution's neighbours do.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from tegap import uniform
+from tegap.config import case_from_dict
+from tegap.results import Recorder
+
+K, ETA, LAM, RM, SIGMA, TM0, T_END = 1.0, 0.1, 3.0, 2.0, 0.5, 0.1, 10.0
+
+
+def _raw(rtol: float, corot: bool) -> dict:
+    return {
+        "name": "stress-accuracy",
+        "solver": "uniform",
+        "material": {
+            "K": K,
+            "eta": ETA,
+            "corotational": corot,
+            "relaxation": {"law": "power", "n": 1.0, "lambda": LAM},
+            "meso": {"r_m": RM},
+        },
+        "drive": {"control": "stress", "value": SIGMA},
+        "initial": {"eps_e": 0.0, "T_m": TM0},
+        "time": {"t_end": T_END, "rtol": rtol, "atol": 1e-14},
+        "output": {"times": {"every": 0.5}},
+    }
+
+
+def _reference(times: np.ndarray, corot: bool) -> tuple[np.ndarray, np.ndarray]:
+    def rhs(t, u):
+        e, ed, th = u
+        g = LAM * math.sqrt(max(th, 0.0))
+        gd = (SIGMA - K * e) / ETA
+        if corot:
+            de, ded = gd * (1 - 2 * ed) - g * e, 2 * gd * e - g * ed
+        else:
+            de, ded = gd - g * e, 0.0
+        return [de, ded, -RM * (th - gd * gd)]
+
+    sol = solve_ivp(
+        rhs,
+        (0.0, times[-1]),
+        [0.0, 0.0, TM0**2],
+        method="Radau",
+        t_eval=times,
+        rtol=1e-13,
+        atol=1e-15,
+    )
+    return (SIGMA - K * sol.y[0]) / ETA, np.sqrt(sol.y[2])
+
+
+@pytest.mark.parametrize("corot", [False, True])
+@pytest.mark.parametrize("rtol", [1e-6, 1e-8])
+def test_stress_control_matches_radau_to_the_tolerance(rtol, corot):
+    rec = Recorder()
+    fin = uniform.solve(case_from_dict(_raw(rtol, corot)), rec)
+    t = rec.column("t")
+    gd, tm = rec.column("gamma_dot"), rec.column("T_m")
+    gd_ref, tm_ref = _reference(t, corot)
+    err_gd = np.abs(gd - gd_ref) / np.abs(gd_ref)
+    err_tm = np.abs(tm - tm_ref) / tm_ref
+    print(f"rtol {rtol:g} corot {corot}: max γ̇ error {err_gd.max():.2e}, at t_end {err_gd[-1]:.2e}")
+    # the fast start's error (≤ 23 rtol measured; 165 rtol before at 1e-8), then the decay: at t_end
+    # ≤ 3 rtol measured (1.65e-6 before, growing to the end)
+    assert err_gd.max() < 50 * rtol and err_tm.max() < 50 * rtol
+    assert err_gd[-1] < 5 * rtol and err_tm[-1] < 5 * rtol
+    # the constraint holds to round-off in every frame
+    assert fin.extra["stress_constraint_drift"] < 1e-14
+    sig = rec.column("sigma_e") + ETA * gd
+    np.testing.assert_allclose(sig, SIGMA, rtol=1e-14)

@@ -50,13 +50,21 @@ def critical_sigma(mm: MaterialModel, gamma_dot: float) -> float:
     return float(mm.stress(e, ed, th)["sig"]) + mm.eta * gamma_dot
 
 
-def critical_rate(mm: MaterialModel, sigma: float, lo: float = 1e-12, hi: float = 1e12) -> float:
-    """γ̇ ≥ 0 with σ(γ̇) = Σ on the flowing branch (the largest root); 0 if there is none."""
+DECADES = 24  # the scan of `critical_rate` below its upper bound
+
+
+def critical_rate(mm: MaterialModel, sigma: float) -> float:
+    """γ̇ ≥ 0 with σ(γ̇) = Σ on the flowing branch (the largest root); 0 if there is none.
+
+    The scan runs over 24 decades below the bound |Σ|/η (σ^e ≥ 0 on the flow curve, so σ(γ̇) ≥ ηγ̇),
+    as the gap's `_stress_rate` does: relative to the case's own scales, not to 1 in its units (a scan of
+    γ̇ ∈ [1e-12, 1e12] missed a creep at 1e-10 /s written in ms and started it at rest, QA 8a)."""
     if sigma == 0.0:
         return 0.0
     sgn = math.copysign(1.0, sigma)
     target = abs(sigma)
-    grid = np.geomspace(lo, hi, 241)
+    hi = target / mm.eta if mm.eta > 0 else target / mm.K * 1e3
+    grid = np.geomspace(hi * 10.0**-DECADES, hi, 10 * DECADES + 1)
     vals = np.array([critical_sigma(mm, r) - target for r in grid])
     idx = np.flatnonzero(np.sign(vals[:-1]) != np.sign(vals[1:]))
     if idx.size == 0:

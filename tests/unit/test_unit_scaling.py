@@ -1,0 +1,51 @@
+"""Results do not depend on the units a case is written in (QA 8a): the same physics in seconds and in
+milliseconds gives the same state, converted back. Expected values: the run in seconds, the physics
+itself (a creep at 1e-10 /s), never a number of the code under test in the other unit."""
+
+from __future__ import annotations
+
+import pytest
+
+from tegap import uniform
+from tegap.config import case_from_dict
+from tegap.results import Recorder
+
+
+def _creep(ms: float) -> dict:
+    """Steady creep on the low Newtonian plateau (K = 1e7 Pa, co-rotational hybrid τ) under 1e-4 Pa,
+    `critical: true`; time in units of 1/ms seconds (ms = 1: seconds, 1e3: milliseconds)."""
+    return {
+        "name": "creep-critical",
+        "solver": "uniform",
+        "material": {
+            "K": 1e7,
+            "eta": 0.05 * ms,  # Pa·s
+            "corotational": True,
+            # T_m is a rate (f = 1): λ₁ is dimensionless, T₀ a rate
+            "relaxation": {"law": "hybrid", "lambda1": 4e-6, "T0": 1e-5 / ms},
+            "meso": {"r_m": 1.0 / ms},
+        },
+        "drive": {"control": "stress", "value": 1e-4, "initial_value": 1e-4},
+        "initial": {"critical": True},
+        "time": {"t_end": 10.0 * ms, "rtol": 1e-8, "atol": 1e-14},
+        "output": {"times": {"count": 3}},
+    }
+
+
+def test_critical_stress_start_is_found_in_any_time_unit():
+    """The flowing root was searched for in γ̇ ∈ [1e-12, 1e12] of the case's unit: 1e-10 /s is
+    1e-13 /ms, so in ms the run silently started (and stayed) at rest with N₁ = 0."""
+    runs = {}
+    for ms in (1.0, 1e3):
+        rec = Recorder()
+        fin = uniform.solve(case_from_dict(_creep(ms)), rec)
+        runs[ms] = (rec.frames[0].scalars, fin.final)
+    first_s, final_s = runs[1.0]
+    assert first_s["gamma_dot"] == pytest.approx(
+        1e-10, rel=1e-4
+    )  # the physics: Σ/η_0 on the plateau
+    assert first_s["eps_d"] == pytest.approx(0.5, rel=1e-6)
+    first_ms, final_ms = runs[1e3]
+    assert first_ms["gamma_dot"] * 1e3 == pytest.approx(first_s["gamma_dot"], rel=1e-9)
+    assert first_ms["N1"] == pytest.approx(first_s["N1"], rel=1e-9)
+    assert final_ms["gamma_dot"] * 1e3 == pytest.approx(final_s["gamma_dot"], rel=1e-6)

@@ -49,3 +49,21 @@ def test_critical_stress_start_is_found_in_any_time_unit():
     assert first_ms["gamma_dot"] * 1e3 == pytest.approx(first_s["gamma_dot"], rel=1e-9)
     assert first_ms["N1"] == pytest.approx(first_s["N1"], rel=1e-9)
     assert final_ms["gamma_dot"] * 1e3 == pytest.approx(final_s["gamma_dot"], rel=1e-6)
+
+
+def test_decay_window_edges_hold_their_nodes_in_any_length_unit():
+    """Nodes are sums of element sizes: in metres the node 12 mm from the interface sits at
+    0.012000000000000009 and fell out of the window [0.003, 0.012] (37 → 36 points, QA 8a)."""
+    import numpy as np
+
+    from tegap.analysis.decay import decay_length
+    from tegap.results import Frame
+
+    for unit in (1.0, 1e-3):  # mm, m
+        y = np.concatenate([[0.0], np.cumsum(np.full(80, 0.25 * unit))])
+        y_i = y[20]
+        T = np.where(y > y_i, np.exp(-(y - y_i) / (2.5 * unit)), 1.0)
+        frame = Frame(t=1.0, scalars={}, y_nodes=y, point_data={"T_m": T})
+        res = decay_length(frame, side="upper", interface=y_i, window=(3.0 * unit, 12.0 * unit))
+        assert res["n_points"] == 37  # (12 − 3)/0.25 + 1 nodes
+        assert res["length"] == pytest.approx(2.5 * unit, rel=1e-9)

@@ -66,6 +66,19 @@ def linear_fit(x: np.ndarray, z: np.ndarray) -> tuple[float, float, float]:
     return s, c, r2
 
 
+WINDOW_SLACK = (
+    1e-9  # relative to the gap width: a node on a window edge is inside in any length unit
+)
+
+
+def in_window(x: np.ndarray, lo: float, hi: float, length: float) -> np.ndarray:
+    """lo ≤ x ≤ hi up to WINDOW_SLACK·length. The user's window edges are exact numbers and mesh nodes
+    are sums of element sizes: in mm the node at an edge fell 1 ulp outside ([3, 12] → [0.003, 0.012]
+    dropped 37 → 36 points and moved a decay length by 1e-4, 1000× rtol; QA 8a)."""
+    tol = WINDOW_SLACK * abs(length)
+    return (x >= lo - tol) & (x <= hi + tol)
+
+
 def positive_for_log(values: np.ndarray, rel: float = 1e-14) -> np.ndarray:
     """Mask of entries safe to take the log of: > 0 and > rel·max|values| (guards log 0)."""
     vmax = float(np.max(np.abs(values))) if values.size else 0.0

@@ -14,6 +14,7 @@ import numpy as np
 from tegap.analysis._common import (
     AnalysisError,
     clean,
+    in_window,
     linear_fit,
     positive_for_log,
     profile,
@@ -116,7 +117,7 @@ def decay_length(
         win = (float(window[0]), float(window[1])) if window is not None else (0.0, 0.5 * extent)
         win = (win[0], min(win[1], extent))  # a window past the wall: fitted up to the wall
         fm = f[m]
-        keep = (s >= win[0]) & (s <= win[1])
+        keep = in_window(s, win[0], win[1], yL - y0)
         return s[keep], fm[keep], win
 
     if side == "auto":

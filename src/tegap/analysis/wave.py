@@ -14,6 +14,7 @@ from tegap.analysis._common import (
     AnalysisError,
     clean,
     harmonic,
+    in_window,
     last_periods,
     linear_fit,
     periods_note,
@@ -88,13 +89,13 @@ def wave(
         window = (mid, float(y[-1])) if amp[-1] >= amp[0] else (float(y[0]), mid)
     lo, hi = float(min(window)), float(max(window))
     src = float(amp[-1] if amp[-1] >= amp[0] else amp[0])
-    in_window = (y >= lo) & (y <= hi)
+    inside = in_window(y, lo, hi, float(y[-1] - y[0]))
     floor = NOISE_FLOOR * rtol * src
-    m = in_window & positive_for_log(amp) & (amp > floor)
+    m = inside & positive_for_log(amp) & (amp > floor)
     note = periods_note([fr.t for fr in frames], omega, periods)
     base = {"window": [lo, hi], "amplitude_source": src, "noise_floor": floor}
     if np.count_nonzero(m) < 3:
-        return _below_floor(base, note, amp[in_window], floor, rtol)
+        return _below_floor(base, note, amp[inside], floor, rtol)
     ys, As = y[m], A[m]
     slope_a, _, r2_a = linear_fit(ys, np.log(np.abs(As)))
     phase = np.unwrap(np.angle(As))
@@ -111,7 +112,7 @@ def wave(
         **note,
     }
     warnings = [note["warning"]] if "warning" in note else []
-    if np.count_nonzero(m) < np.count_nonzero(in_window):
+    if np.count_nonzero(m) < np.count_nonzero(inside):
         out["window_fitted"] = [float(ys[0]), float(ys[-1])]
         warnings.append(
             f"|A| falls below the noise floor {floor:.3g} (1e3·rtol·|A_source|) in part of the window: "

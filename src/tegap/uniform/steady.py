@@ -19,7 +19,9 @@ from tegap.errors import CaseError
 from tegap.model import strain as strain_law
 from tegap.model.material import MaterialModel
 
-THETA_FLOOR = 1e-30  # stress control solves for ln θ: T_m = 0 starts at θ = 1e-30 (T_m = 1e-15)
+# stress control solves for ln θ: T_m = 0 with γ̇(0⁺) = 0 starts at T_m = 1e-15 of the drive's rate
+# scale f·max|Σ|/η (θ = 1e-30 in the case's units, whatever they were, before QA 8a), else at 1e-15
+THETA_FLOOR = 1e-30
 
 
 def _num(v) -> float:
@@ -150,5 +152,7 @@ def initial_state(case, system) -> np.ndarray:
         f = mm.material.meso.f
         sig_e = float(mm.stress(e, ed, th)["sig"])
         gd0 = (float(system.drive.value(0.0)) - sig_e) / mm.eta if mm.eta > 0 else 0.0
-        th = max(th, THETA_FLOOR, (1e-8 * f * gd0) ** 2)
+        top = f * system.drive.magnitude() / mm.eta if mm.eta > 0 else 0.0
+        floor = THETA_FLOOR * top * top if top > 0 else THETA_FLOOR
+        th = max(th, floor, (1e-8 * f * gd0) ** 2)
     return system.pack(e, ed, th, gd, comp)

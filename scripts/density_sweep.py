@@ -34,9 +34,8 @@ CASE = ROOT / "cases" / "gap" / "density-band.yaml"
 FAMILIES = {
     "double_well": [],
     "convex": [
-        "material.density.w0.type=quadratic",
-        "material.density.w0.a=0.05",
-        "material.density.w0.rho_bar=1.0",
+        # the whole w0 mapping: the double well's b, rho_a, rho_b would be refused under 'quadratic'
+        "material.density.w0={type: quadratic, a: 0.05, rho_bar: 1.0}",
         "material.density.profile.left=1.0",
         "material.density.profile.right=1.0",
         "material.density.lambda1.law=linear",

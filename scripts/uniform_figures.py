@@ -20,10 +20,14 @@ PREFERRED = (
     "sweep_moduli.png",
     "sweep_histories.png",
     "flow_curve.png",
+    "static_yield.png",
     "hysteresis.png",
     "rate.png",
     "stress.png",
 )
+
+# where the first figure found is not the one the README's table describes
+FIRST = {"aging": ("histories.png",)}  # T_m's decay at rest: rate.png only shows σ relaxing
 
 
 def main() -> None:
@@ -42,7 +46,7 @@ def main() -> None:
         else:
             run_case(case, out, quiet=True)
         figs = out / "figures"
-        for name in PREFERRED:
+        for name in (*FIRST.get(case.name, ()), *PREFERRED):
             if (figs / name).exists():
                 shutil.copy(figs / name, dest / f"uniform-{case.name}.png")
                 logging.info("%s: %s", case.name, name)

@@ -226,6 +226,8 @@ def hysteresis(
     gd = history.get("gamma_dot")
     if gd is None or "gamma" not in history or get(case, "drive.control") != "rate":
         return []
+    if get(case, "drive.oscillation") is not None:
+        return []  # a cycle, not inversions: the Lissajous figure shows it (QA 8b: 41 "legs")
     if not (np.any(gd > 0) and np.any(gd < 0)):
         return []
     t, gam, eps = history["t"], history["gamma"], history["eps_e"]
@@ -242,7 +244,8 @@ def hysteresis(
     for ax in (a, b):
         ax.set_ylabel(label("eps_e"))
         ax.grid(alpha=0.3)
-    b.legend(fontsize=8)
+    if len(edges) < 8:  # a legend of a long protocol would cover the panel
+        b.legend(fontsize=8)
     fig.suptitle(title(case, name, "Rate inversions: ε^e vs t and vs total strain (hysteresis)"))
     return [save(fig, fig_dir / "hysteresis.png")]
 

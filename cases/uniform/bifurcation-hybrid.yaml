@@ -9,7 +9,7 @@ material:
   meso: {r_m: 0.1}
 drive: {control: stress, value: 10.5, initial_value: 11.0}
 initial: {critical: true}
-time: {t_end: 1500.0, rtol: 1.0e-9, atol: 1.0e-14}
+time: {t_end: 3000.0, rtol: 1.0e-9, atol: 1.0e-14}
 output:
   times: {log: {from: 1.0e-4, count: 200}}
 sweep:

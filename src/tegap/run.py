@@ -131,7 +131,7 @@ def run_case(
     solve = _solver_fn(kind)
     kwargs: dict[str, Any] = {}
     if kind == "gap":
-        kwargs.update(_gap_restart_kwargs(case, out, resume))
+        kwargs.update(_gap_restart_kwargs(case, out, resume, before=writer.flush))
         progress.checkpointed = "checkpoint" in kwargs
     t0 = time.perf_counter()
     try:
@@ -212,7 +212,7 @@ def _case_hash(case: Case) -> str:
     return hashlib.sha256(dump_case(case).encode()).hexdigest()[:16]
 
 
-def _gap_restart_kwargs(case: Case, out: Path, resume: bool) -> dict:
+def _gap_restart_kwargs(case: Case, out: Path, resume: bool, before=None) -> dict:
     """Checkpoint writer and, with --resume, the restart state of an interrupted gap run.
 
     The checkpoint (state, ẏ and the case's hash) is written at every output time; after writing it the
@@ -227,6 +227,8 @@ def _gap_restart_kwargs(case: Case, out: Path, resume: bool) -> dict:
     if case.output.checkpoint:
 
         def checkpoint(t, y, yp, meta=None):
+            if before is not None:  # the outputs up to t on disk first (they are throttled)
+                before()
             write_checkpoint(path, t, y, yp, {"case_hash": digest, **(meta or {})})
             if interrupt.requested():
                 raise interrupt.Interrupted(t=float(t))

@@ -9,7 +9,9 @@ from __future__ import annotations
 
 import contextlib
 import itertools
+import math
 import os
+import time
 from collections.abc import Iterator
 from pathlib import Path
 from typing import IO, Any
@@ -91,3 +93,35 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
     """Write `data` to `path` atomically."""
     with atomic_open(path, "wb") as fh:
         fh.write(data)
+
+
+class FlushPolicy:
+    """When a file that grows by one entry per output time is rewritten whole (history.csv, the .pvd).
+
+    Rewriting atomically at every output made N outputs cost O(N²) bytes and N fsyncs (QA 8b: 5 000
+    outputs 11 s, 20 000 outputs 97 s on a 3 s run). The first `eager` entries are written at once
+    (what a user watching a run sees); after that a rewrite waits until `min_interval` seconds or four
+    times the last rewrite's own duration have passed, whichever is longer, so rewriting costs at most
+    a fifth of the run. The owner flushes whatever is pending when the run ends, fails or is
+    interrupted, and before a checkpoint; only a hard kill can lose the entries of the last interval.
+    """
+
+    def __init__(self, eager: int = 100, min_interval: float = 0.5) -> None:
+        self.eager = eager
+        self.min_interval = min_interval
+        self.count = 0
+        self.last = -math.inf
+        self.cost = 0.0
+
+    def due(self) -> bool:
+        """Count one new entry; True when the file should be rewritten now."""
+        self.count += 1
+        if self.count <= self.eager:
+            return True
+        return time.monotonic() - self.last >= max(self.min_interval, 4.0 * self.cost)
+
+    def flushed(self, started: float) -> None:
+        """Record a rewrite that began at `started` (time.monotonic())."""
+        now = time.monotonic()
+        self.cost = now - started
+        self.last = now

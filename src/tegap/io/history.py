@@ -1,7 +1,8 @@
 """`history.csv`: one row per output time, full-precision floats, always a complete CSV on disk.
 
-The rows are kept in memory and the whole file is rewritten atomically at every append (a few hundred
-output times make this cheap), so a reader or a killed run never sees a half-written row.
+The rows are kept in memory and the whole file is rewritten atomically, so a reader or a killed run never
+sees a half-written row: at every append for the first 100 rows, then as `FlushPolicy` allows (at most
+a fifth of the run's time), and at `flush()`, which the run calls when it ends, fails or checkpoints.
 """
 
 from __future__ import annotations
@@ -11,12 +12,13 @@ import io
 import logging
 import math
 import os
+import time
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
 
-from tegap.io.atomic import atomic_write_text
+from tegap.io.atomic import FlushPolicy, atomic_write_text
 
 log = logging.getLogger(__name__)
 
@@ -51,6 +53,8 @@ class HistoryWriter:
         self._lines: list[str] = []
         self._ignored: set[str] = set()
         self._trim_on_next = False
+        self._policy = FlushPolicy()
+        self._pending = False
         if resume and self.path.exists():
             self._load_existing()
         self._flush()
@@ -83,7 +87,7 @@ class HistoryWriter:
         self._lines = kept
 
     def append(self, row: Mapping[str, object]) -> None:
-        """Add one row and rewrite the file."""
+        """Add one row; the file is rewritten now or at the next `flush` (see the module docstring)."""
         extra = set(row) - set(self.columns) - self._ignored
         if extra:
             log.debug("%s: columns not in the header ignored: %s", self.path, sorted(extra))
@@ -92,14 +96,24 @@ class HistoryWriter:
             self._trim(float(row.get("t", math.inf)))  # type: ignore[arg-type]
             self._trim_on_next = False
         self._lines.append(_join(format_float(row.get(c, math.nan)) for c in self.columns))
-        self._flush()
+        self._pending = True
+        if self._policy.due():
+            self._flush()
+
+    def flush(self) -> None:
+        """Write the rows not on disk yet (if any)."""
+        if self._pending:
+            self._flush()
 
     def __len__(self) -> int:
         return len(self._lines)
 
     def _flush(self) -> None:
+        started = time.monotonic()
         text = _join(self.columns) + "".join(self._lines)
         atomic_write_text(self.path, text)
+        self._pending = False
+        self._policy.flushed(started)
 
 
 def _join(values: Iterable[str]) -> str:

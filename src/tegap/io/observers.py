@@ -163,6 +163,14 @@ class OutputObserver:
                 self._vtu = VtuSeriesWriter(self.out_dir, "profiles", resume=self.resume)
             self._vtu.write(frame)
 
+    def flush(self) -> None:
+        """Put every row and frame listed so far on disk (history.csv, the .pvd): at the end of a run,
+        at a failure or an interruption, and before a checkpoint, so --resume finds them."""
+        if self._history is not None:
+            self._history.flush()
+        if self._vtu is not None:
+            self._vtu.flush()
+
     def _solver(self) -> str:
         return self.meta.solver if self.meta is not None else "unknown"
 
@@ -184,6 +192,7 @@ class OutputObserver:
         return summary
 
     def finish(self, final: Final) -> None:
+        self.flush()
         self.recorder.finish(final)
         summary = self._base("ok")
         summary["final"] = dict(final.final)
@@ -203,6 +212,7 @@ class OutputObserver:
         log.info("run finished: %s", self.summary_path)
 
     def fail(self, failure: Exception) -> None:
+        self.flush()
         self.recorder.fail(failure)
         summary = self._base("failed")
         summary["reason"] = failure_reason(failure)

@@ -10,13 +10,14 @@ from __future__ import annotations
 
 import logging
 import os
+import time
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import meshio
 import numpy as np
 
-from tegap.io.atomic import atomic_write_text, commit, discard, temp_path
+from tegap.io.atomic import FlushPolicy, atomic_write_text, commit, discard, temp_path
 from tegap.results import VTU_FIELDS, Frame, interleave
 
 log = logging.getLogger(__name__)
@@ -113,6 +114,8 @@ class VtuSeriesWriter:
         self.basename = basename
         self.entries: list[tuple[float, str]] = []
         self._trim_on_next = False
+        self._policy = FlushPolicy()  # the .pvd grows by one line per frame: see FlushPolicy
+        self._pending = False
         self.out_dir.mkdir(parents=True, exist_ok=True)
         if resume and self.pvd_path.exists():
             self.entries = [
@@ -128,7 +131,7 @@ class VtuSeriesWriter:
         return f"{self.basename}_{index:04d}.vtu"
 
     def write(self, frame: Frame) -> Path:
-        """Write the frame's .vtu and rewrite the .pvd; returns the .vtu path."""
+        """Write the frame's .vtu and (see `flush`) the .pvd; returns the .vtu path."""
         if self._trim_on_next:
             self.entries = [(t, f) for t, f in self.entries if t < frame.t]
             self._trim_on_next = False
@@ -140,9 +143,19 @@ class VtuSeriesWriter:
         path = self.out_dir / name
         write_vtu(path, frame)
         self.entries.append((float(frame.t), name))
-        atomic_write_text(self.pvd_path, pvd_text(self.entries))
+        self._pending = True
+        if self._policy.due():
+            self.flush()
         log.debug("wrote %s (t = %g)", path, frame.t)
         return path
+
+    def flush(self) -> None:
+        """Rewrite the .pvd if frames were added since it was last written."""
+        if self._pending:
+            started = time.monotonic()
+            atomic_write_text(self.pvd_path, pvd_text(self.entries))
+            self._pending = False
+            self._policy.flushed(started)
 
     # Observer-style alias
     frame = write

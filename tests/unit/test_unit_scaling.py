@@ -67,3 +67,38 @@ def test_decay_window_edges_hold_their_nodes_in_any_length_unit():
         res = decay_length(frame, side="upper", interface=y_i, window=(3.0 * unit, 12.0 * unit))
         assert res["n_points"] == 37  # (12 − 3)/0.25 + 1 nodes
         assert res["length"] == pytest.approx(2.5 * unit, rel=1e-9)
+
+
+def _slow_power_law_gap(ms: float) -> dict:
+    """Homogeneous steady shear at 1e-4 /s of a power-law fluid (n = 0.5) on the gap; time in units
+    of 1/ms seconds (T_m a rate, f = 1: λ has the unit t^{n−1})."""
+    return {
+        "name": "pl-slow-gap",
+        "solver": "gap",
+        "material": {
+            "K": 1.0,
+            "eta": 0.01 * ms,
+            "corotational": False,
+            "relaxation": {"law": "power", "n": 0.5, "lambda": 1.0 * ms ** (0.5 - 1)},
+            "meso": {"r_m": 1.0 / ms},
+        },
+        "gap": {"L": 1.0, "elements": 8},
+        "drive": {"control": "rate", "value": 2e-4 / ms},
+        "initial": {"critical": True},
+        "time": {"t_end": 200.0 * ms, "rtol": 1e-8},
+        "output": {"times": {"count": 2}},
+    }
+
+
+def test_gap_theta_reg_default_is_relative_to_the_case_scale():
+    """The gap's default θ_reg was an absolute 1e-16: written in ms, θ = (γ̇/ms)² = 1e-14 and the
+    smoothing θ(θ + θ_reg)^{n/2−1} put σ +0.75 % off (QA 8a). Expected: the steady stress of the
+    power law, σ = K·γ̇τ + ηγ̇ with 1/τ = λ T_m^n, T_m = γ̇ (Eq. (5), small strain)."""
+    from tegap import gap
+
+    gd, lam, n = 1e-4, 1.0, 0.5
+    expected = 1.0 * gd / (lam * gd**n) + 0.01 * gd
+    for ms in (1.0, 1e3):
+        fin = gap.solve(case_from_dict(_slow_power_law_gap(ms)), Recorder())
+        assert fin.final["wall_stress"] == pytest.approx(expected, rel=1e-7), ms
+

@@ -152,7 +152,11 @@ def test_theta_reg_default_depends_on_the_solver():
     assert case_from_dict(_power_flow_curve()).material.relaxation.theta_reg == 1e-60
     gap = {**copy.deepcopy(GAP), "material": {**GAP["material"]}}
     gap["material"]["relaxation"] = {"law": "power", "n": 1.0, "lambda": 6.0}
-    assert case_from_dict(gap).material.relaxation.theta_reg == 1e-16
+    # the gap's: 1e-16 of θ's scale (f·V/(2L))², README "Solvers and numerics" (QA 8a: units)
+    f = gap["material"].get("meso", {}).get("f", 1.0)
+    V, L = gap["drive"]["value"], gap["gap"]["L"]
+    expected = 1e-16 * (f * V / (2.0 * L)) ** 2
+    assert case_from_dict(gap).material.relaxation.theta_reg == pytest.approx(expected, rel=1e-12)
     gap["material"]["relaxation"]["theta_reg"] = 1e-20  # a given value is kept
     assert case_from_dict(gap).material.relaxation.theta_reg == 1e-20
 

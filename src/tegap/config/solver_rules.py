@@ -4,6 +4,7 @@ not mean what it says (`case_notes`, printed by `tegap check` and kept in summar
 from __future__ import annotations
 
 import dataclasses
+import math
 
 from tegap.config import schema as s
 from tegap.config.raw import UNIFORM_GAP_ELEMENTS, UNIFORM_GAP_L
@@ -96,8 +97,46 @@ def uniform_blockers(case: s.Case) -> list[str]:
 # uniform case (black-box QA: 1e-16 put a power-law flow curve +29 % off at γ̇ = 1e-8 and −90 % at 1e-10,
 # and kept a state at rest that Eq. (51) fluidizes from T_m = 1e-9). Gap: the solid's θ → 0 makes the
 # slope matter — 1e-24 took 4.3x the steps of 1e-16 on the nonlocal-fluidization case at P2.
+# The gap's is relative to θ's scale in the case's units, `theta_scale` (QA 8a: an absolute 1e-16 put a
+# slow power-law flow +0.75 % off written in ms and +65 % with another T_m unit).
 THETA_REG_UNIFORM = 1e-60
 THETA_REG_GAP = 1e-16
+
+
+def _drive_magnitude(drive: s.Drive) -> float:
+    """max |drive| over the protocol (`tegap.drive.DriveSignal.magnitude` from the config)."""
+    vals = [drive.value, drive.initial_value]
+    for seg in drive.protocol or ():
+        vals += [seg.value, seg.ramp_to]
+    if drive.oscillation is not None:
+        vals.append(abs(drive.oscillation.mean) + abs(drive.oscillation.amplitude))
+    return max((abs(float(v)) for v in vals if v is not None), default=0.0)
+
+
+def _profile_max(p) -> float:
+    if isinstance(p, (int, float)):
+        return abs(float(p))
+    vals = [getattr(p, k, None) for k in ("value", "left", "right", "inside", "outside")]
+    nums = [abs(float(v)) for v in vals if isinstance(v, (int, float))]
+    nums += [abs(float(v)) for v in (vals[0] if isinstance(vals[0], (list, tuple)) else ())]
+    return max(nums, default=0.0)
+
+
+def theta_scale(case: s.Case) -> float:
+    """θ = T_m²'s natural scale in the case's units: (f·γ̇_ref)², γ̇_ref the drive's rate scale —
+    max|V|/(2L) under rate control with a gap section, max|γ̇| without one, max|Σ|/η under stress
+    control (the `tegap.gap.problem.rate_scale` of the run) —; without a drive the largest initial T_m²;
+    else 1. A default that is a number of θ must be a multiple of this to mean the same in any units."""
+    mag = _drive_magnitude(case.drive)
+    eta = float(case.material.eta)
+    if case.drive.control == "stress":
+        rate = mag / eta if eta > 0 else 0.0
+    else:
+        rate = mag / (2.0 * case.gap.L) if case.gap is not None else mag
+    theta = (float(case.material.meso.f) * rate) ** 2
+    if not (theta > 0 and math.isfinite(theta)):
+        theta = _profile_max(case.initial.T_m) ** 2
+    return theta if theta > 0 and math.isfinite(theta) else 1.0
 
 
 def runs_on_ode_core(case: s.Case) -> bool:
@@ -112,7 +151,7 @@ def resolve_defaults(case: s.Case) -> s.Case:
     r = case.material.relaxation
     if r.theta_reg is not None:
         return case
-    reg = THETA_REG_UNIFORM if runs_on_ode_core(case) else THETA_REG_GAP
+    reg = THETA_REG_UNIFORM if runs_on_ode_core(case) else THETA_REG_GAP * theta_scale(case)
     mat = dataclasses.replace(case.material, relaxation=dataclasses.replace(r, theta_reg=reg))
     return dataclasses.replace(case, material=mat)
 

@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from tegap.gap import density
-from tegap.gap.problem import ROUND_OFF_RATE, GapProblem, rate_scale
+from tegap.gap.problem import GapProblem, no_flow_rate
 from tegap.gap.residual import Residual, point_fields
 from tegap.results import GAP_COLUMNS, Frame
 
@@ -59,7 +59,7 @@ def band_width(P: GapProblem, gd_cell: np.ndarray, threshold: float) -> float:
     against Σ/η = 2, had a 'band' of the elements where that noise peaked)."""
     a = np.abs(gd_cell)
     top = a.max() if a.size else 0.0
-    if top <= ROUND_OFF_RATE * rate_scale(P):
+    if top <= no_flow_rate(P):
         return 0.0
     return float(np.sum(P.mesh.h[a >= threshold * top]))
 

@@ -284,6 +284,14 @@ def build_problem(
 ROUND_OFF_RATE = 1e-9
 
 
+def no_flow_rate(P: GapProblem) -> float:
+    """max|γ̇| at or below which a frame has no flow (history.csv band_width 0, no band events):
+    max(ROUND_OFF_RATE, rtol)·rate_scale, the floor `tegap.analysis.band` uses (rtol·S). Rates within
+    the integrator's relative error of the drive's rate are its noise: with 1e-9·S alone a creep at rest
+    under Σ/η = 2, rtol 1e-7, had a 'band' of 5.0 where the tolerance-level γ̇ ~ 2e-9 peaked."""
+    return max(ROUND_OFF_RATE, float(P.case.time.rtol)) * rate_scale(P)
+
+
 def rate_scale(P: GapProblem) -> float:
     """The drive's shear-rate scale: max V/(2L) under rate control, max Σ/η under stress control."""
     eta = P.model.material.eta

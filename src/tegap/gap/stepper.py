@@ -25,7 +25,7 @@ from sksundae.ida import IDA
 from tegap.errors import RunFailure
 from tegap.gap import density
 from tegap.gap.newton import BandNewton
-from tegap.gap.problem import ROUND_OFF_RATE, GapProblem, rate_scale
+from tegap.gap.problem import GapProblem, no_flow_rate
 from tegap.gap.residual import FieldError, Residual, point_fields
 from tegap.model import elasticity
 
@@ -289,7 +289,7 @@ class Stepper:
     def _is_banded(self, y: np.ndarray) -> bool:
         """γ̇ somewhere well above round-off of the drive's rate scale (band events are real then)."""
         top = float(np.max(np.abs(mean_element_rate(self.P, y))))
-        return top > ROUND_OFF_RATE * rate_scale(self.P)
+        return top > no_flow_rate(self.P)
 
     def stats_so_far(self) -> dict:
         """The counters of `summary.json` stats up to now (for a run that stops early):

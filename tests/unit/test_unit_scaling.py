@@ -102,3 +102,22 @@ def test_gap_theta_reg_default_is_relative_to_the_case_scale():
         fin = gap.solve(case_from_dict(_slow_power_law_gap(ms)), Recorder())
         assert fin.final["wall_stress"] == pytest.approx(expected, rel=1e-7), ms
 
+
+def test_stress_seed_from_rest_survives_a_tiny_stress():
+    """The T_m seed 1e-15·f·max|Σ|/η underflowed θ to 0 under Σ = 1e-185 (ln θ: math domain error,
+    found by the property test): it is floored at 1e-300."""
+    raw = {
+        "name": "tiny",
+        "material": {
+            "K": 1.0,
+            "eta": 1.0,
+            "relaxation": {"law": "constant", "tau": 1.0},
+            "meso": {"r_m": 1.0},
+        },
+        "drive": {"control": "stress", "value": 9.6e-185},
+        "initial": {"T_m": 0.0, "eps_e": 0.0},
+        "time": {"t_end": 1.0, "rtol": 1e-6, "atol": 1e-9},
+        "output": {"times": {"count": 3}},
+    }
+    fin = uniform.solve(case_from_dict(raw), Recorder())
+    assert fin.final["sigma"] == 9.6e-185

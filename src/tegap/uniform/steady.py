@@ -154,5 +154,6 @@ def initial_state(case, system) -> np.ndarray:
         gd0 = (float(system.drive.value(0.0)) - sig_e) / mm.eta if mm.eta > 0 else 0.0
         top = f * system.drive.magnitude() / mm.eta if mm.eta > 0 else 0.0
         floor = THETA_FLOOR * top * top if top > 0 else THETA_FLOOR
+        floor = max(floor, 1e-300)  # ln θ needs θ > 0: a Σ of 1e-185 underflowed it to 0
         th = max(th, floor, (1e-8 * f * gd0) ** 2)
     return system.pack(e, ed, th, gd, comp)

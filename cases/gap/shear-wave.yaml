@@ -21,6 +21,9 @@ initial:
 time:
   rtol: 1.0e-6
   atol: 1.0e-8
+  # theta = T_m^2 ~ 1e-7 here (f*V/(2L))^2: its own absolute tolerance resolves T_m (QA 8a: 4e-4 off
+  # with atol alone); the wave numbers are unchanged to 6 digits, +2-38 % steps
+  atol_theta: 1.0e-15
 output:
   times: {count: 513}   # 513 equal intervals (514 frames incl. t = 0): about 32 per period
   vtu: false

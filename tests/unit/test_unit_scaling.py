@@ -121,3 +121,53 @@ def test_stress_seed_from_rest_survives_a_tiny_stress():
     }
     fin = uniform.solve(case_from_dict(raw), Recorder())
     assert fin.final["sigma"] == 9.6e-185
+
+
+def _tm_unit_case(s_T: float, atol_theta: float | None = None) -> dict:
+    """A rate start-up (power law, n = 1) with T_m in a unit 1/s_T of the original: f and λ change
+    so that f·γ̇ and 1/τ = λT_m are the same physics; θ ~ s_T²."""
+    time = {"t_end": 8.0, "rtol": 1e-6, "atol": 1e-10}
+    if atol_theta is not None:
+        time["atol_theta"] = atol_theta
+    return {
+        "name": "tm-unit",
+        "material": {
+            "K": 1.0,
+            "eta": 0.1,
+            "relaxation": {"law": "power", "n": 1.0, "lambda": 3.0 / s_T},
+            "meso": {"r_m": 2.0, "f": 1.0 * s_T},
+        },
+        # shear, then rest: T_m decays as e^{−r_m t/2} and the strain relaxes at the slowing 1/τ
+        "drive": {
+            "control": "rate",
+            "protocol": [{"until": 1.0, "value": 1.0}, {"until": 8.0, "value": 0.0}],
+        },
+        "initial": {"eps_e": 0.0, "T_m": 0.1 * s_T},
+        "time": time,
+        "output": {"times": {"count": 10}},
+    }
+
+
+def test_atol_theta_resolves_theta_in_its_own_units():
+    """time.atol serves ε and θ alike: with T_m in a unit where θ ~ 1e-12, atol = 1e-10 leaves θ
+    unresolved (and `check` says so); time.atol_theta = 1e-22 restores the run in the original units
+    (the same physics, converted back) to the tolerance."""
+    import numpy as np
+
+    from tegap.config.solver_rules import case_notes
+
+    ref = Recorder()
+    uniform.solve(case_from_dict(_tm_unit_case(1.0)), ref)
+    s_T = 1e-6
+    assert any("atol_theta" in n for n in case_notes(case_from_dict(_tm_unit_case(s_T))))
+    fixed = case_from_dict(_tm_unit_case(s_T, atol_theta=1e-22))
+    assert not case_notes(fixed)
+    rec = Recorder()
+    uniform.solve(fixed, rec)
+    tm_ref, tm = ref.column("T_m"), rec.column("T_m") / s_T
+    assert tm == pytest.approx(tm_ref, rel=1e-7)  # measured 2e-10
+    assert rec.column("sigma") == pytest.approx(ref.column("sigma"), rel=1e-7)
+    # without it (what the note is for): T_m 0.55 % off, σ 4.9e-5 at rtol 1e-6
+    bad = Recorder()
+    uniform.solve(case_from_dict(_tm_unit_case(s_T)), bad)
+    assert np.max(np.abs(bad.column("T_m") / s_T / tm_ref - 1.0)) > 1e-3

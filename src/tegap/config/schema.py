@@ -265,6 +265,11 @@ class Time:
         1e-8, ge=1e-15, lt=1, doc="below ~1e-15 the error test asks for less than round-off"
     )
     atol: float = field_(1e-12, gt=0)
+    atol_theta: float | None = field_(
+        None,
+        gt=0,
+        doc="absolute tolerance of θ = T_m² in θ's units (default: atol, which also serves ε)",
+    )
     max_step: float | None = field_(None, gt=0)
     max_steps: int = field_(
         100000, ge=1, le=2**31 - 1, doc="max internal steps between two output times (a C int)"

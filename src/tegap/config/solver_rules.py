@@ -61,7 +61,29 @@ def case_notes(case: s.Case) -> list[str]:
             "makes unstable (θ grows at r_m f²γ̇²/T₁²): θ stays 0 only as long as nothing perturbs "
             "it, and a perturbation below round-off would fluidize the material"
         )
+    notes += _tolerance_notes(case)
     return notes
+
+
+THETA_ATOL_NOTE = 1e-4  # atol_θ above this fraction of θ's scale leaves T_m unresolved where small
+
+
+def _tolerance_notes(case: s.Case) -> list[str]:
+    """`time.atol` is one number for ε (dimensionless) and θ = T_m² (units of θ): in units where θ is
+    small it resolves θ only to a large fraction of its scale (QA 8a: the shear-wave case's T_m_mean
+    was 4e-4 off at rtol 1e-6, 5.5e-5 with T_m in other units)."""
+    tm = case.time
+    a_theta = tm.atol_theta if tm.atol_theta is not None else tm.atol
+    scale = theta_scale(case)
+    if a_theta <= THETA_ATOL_NOTE * scale:
+        return []
+    key = "time.atol_theta" if tm.atol_theta is not None else "time.atol"
+    return [
+        f"{key} = {a_theta:g} is θ = T_m²'s absolute tolerance, and θ's scale here is "
+        f"(f·γ̇_ref)² = {scale:.3g}: T_m is resolved only to ~{math.sqrt(a_theta / scale):.2g} of its "
+        f"scale where θ is small; give time.atol_theta (e.g. {1e-8 * scale:.3g}) to resolve it "
+        "(time.atol stays the tolerance of ε)"
+    ]
 
 
 def uniform_blockers(case: s.Case) -> list[str]:
@@ -133,9 +155,11 @@ def theta_scale(case: s.Case) -> float:
         rate = mag / eta if eta > 0 else 0.0
     else:
         rate = mag / (2.0 * case.gap.L) if case.gap is not None else mag
-    theta = (float(case.material.meso.f) * rate) ** 2
+    fr = float(case.material.meso.f) * rate
+    theta = fr * fr  # (a product overflows to inf where ** raised: Σ = 1e300)
     if not (theta > 0 and math.isfinite(theta)):
-        theta = _profile_max(case.initial.T_m) ** 2
+        tm = _profile_max(case.initial.T_m)
+        theta = tm * tm
     return theta if theta > 0 and math.isfinite(theta) else 1.0
 
 

@@ -157,6 +157,8 @@ def atol_vector(P: GapProblem) -> np.ndarray:
     """
     tm = P.case.time
     a = np.full(P.layout.n, tm.atol)
+    if tm.atol_theta is not None:  # θ's own scale (README "Solvers and numerics", QA 8a)
+        a[P.layout.field == "theta"] = tm.atol_theta
     m = P.model.material
     mag = P.drive.magnitude()
     v_ref = velocity_scale(P)
@@ -340,7 +342,9 @@ class Stepper:
 
     def _theta_tol(self, th: np.ndarray) -> float:
         """θ below −tol is beyond round-off and the error test (MODEL.md §2.4: reported, not clipped)."""
-        return 10.0 * (self.atol + self.rtol * float(np.max(np.abs(th))))
+        atol = self.P.case.time.atol_theta
+        atol = self.atol if atol is None else atol
+        return 10.0 * (atol + self.rtol * float(np.max(np.abs(th))))
 
     def _check_theta(self, t, y):
         th = y[self.P.layout.theta]

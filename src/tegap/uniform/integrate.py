@@ -45,7 +45,7 @@ class LegResult:
     outputs: list[tuple[float, np.ndarray]] = field(default_factory=list)
 
 
-def atol_vector(system: UniformSystem, atol: float) -> np.ndarray:
+def atol_vector(system: UniformSystem, atol: float, atol_theta: float | None = None) -> np.ndarray:
     """Per-unknown absolute tolerance: `atol` for strains, θ and γ̇; `min(atol, rtol-like 1e-9)` for
     ln θ is handled by the caller's rtol; quadratures get atol·1e-2 (they start at 0 and are small
     relative to E_scale when strains are small)."""
@@ -54,7 +54,9 @@ def atol_vector(system: UniformSystem, atol: float) -> np.ndarray:
     a[lay.q0 :] = atol * 1e-2
     a[lay.quad("gamma")] = atol
     if lay.stress:
-        a[lay.th] = max(atol, 1e-10)
+        a[lay.th] = max(atol, 1e-10)  # u = ln θ: dimensionless
+    elif atol_theta is not None:
+        a[lay.th] = atol_theta  # θ in its own units (`time.atol_theta`)
     return a
 
 
@@ -107,9 +109,9 @@ def integrate_leg(
 
     red = reduction(system)  # stress control, σ^e linear in ε: ε from the constraint
     if red is None:
-        model, atols, full, z0 = system, atol_vector(system, atol), _same, y0
+        model, atols, full, z0 = system, atol_vector(system, atol, time.atol_theta), _same, y0
     else:
-        model, atols = red, red.reduce(atol_vector(system, atol))
+        model, atols = red, red.reduce(atol_vector(system, atol, time.atol_theta))
         full, z0 = red.expand, red.reduce(y0)
 
     def rhs(t, y, yp):
@@ -166,7 +168,7 @@ def integrate_leg(
                 kind="too_many_steps",
             )
         y_now = full(t_now, np.array(res.y, dtype=float))
-        check_state(system, t_now, y_now, atol)
+        check_state(system, t_now, y_now, atol if time.atol_theta is None else time.atol_theta)
         if interrupt.requested():  # no checkpoint on the ODE core: stop at this step, outputs kept
             raise interrupt.Interrupted(t=t_now)
         while k < len(pending) and pending[k] <= t_now * (1 + 1e-15) + 1e-300:

@@ -68,7 +68,16 @@ def parse_param(text: str) -> tuple[str, tuple[Any, ...]]:
             "--param must read key.path=v1,v2,...", path="--param", value=text, has_value=True
         )
     key, _, rhs = text.partition("=")
-    items = [s.strip() for s in rhs.split(",") if s.strip()]
+    parts = [s.strip() for s in rhs.split(",")]
+    items = [s for s in parts if s]
+    if items and len(items) != len(parts):  # 'K=1,' or 'K=1,,2': a value left out by mistake
+        raise CaseError(
+            "--param has an empty value in its list (a stray comma?)",
+            path=f"--param {key.strip()}",
+            value=rhs,
+            has_value=True,
+            allowed="comma-separated values, none empty",
+        )
     if not key.strip() or not items:
         raise CaseError(
             "--param needs a key path and at least one value",

@@ -125,3 +125,14 @@ def test_swept_parameters_read_back_from_a_real_sweep_csv(tmp_path):
     assert any(c.startswith("theta_min.") for c in header)
     assert swept_params(header) == ["drive.value", "gap.elements"]
     assert (tmp_path / "figures" / "sweep_final.png").exists()
+
+
+@pytest.mark.parametrize("text", ["drive.value=1,", "drive.value=1,,2", "drive.value=,1"])
+def test_param_with_an_empty_value_is_refused(text):
+    """`--param drive.value=1,` ran one point (the empty value dropped silently)."""
+    from tegap.errors import CaseError
+    from tegap.sweep import parse_param
+
+    with pytest.raises(CaseError, match="empty value"):
+        parse_param(text)
+    assert parse_param("drive.value=1, 2") == ("drive.value", (1, 2))

@@ -1,5 +1,5 @@
 name: polymer-jump
-description: "Fig. 2: polymer rate jumps, tau = 1 s, rate tau 0.1 -> 0.2 (solid) and -> 2 (dashed, rotation of Eq. (14)), co-rotational"
+description: "Fig. 2: polymer rate jumps, tau = 1 s, rate tau 0.1 -> 0.2 and -> 2 (the two sweep points; the second shows the rotation of Eq. (14)), co-rotational"
 solver: uniform
 material:
   K: 1.0

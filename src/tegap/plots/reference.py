@@ -230,7 +230,7 @@ def plot_narrow_band(
     fig, axes = new_figure(1, 2, size=(12.5, 4.6))
     ax = axes[0, 0]
     ax.plot(y, theta, "-", lw=2.0, color="C1", label="θ (solver)")
-    ax.plot(y, A * shape, "k--", lw=1.1, label="exact: cos kx in, e^{−q(|x|−W/2)} out")
+    ax.plot(y, A * shape, "k--", lw=1.1, label="exact: cos kx in, exp(−q(|x| − W/2)) out")
     ax.set_ylabel(label("theta"))
     ax2 = axes[0, 1]
     ax2.plot(y, gamma_dot, "-", lw=2.0, color="C0", label="γ̇ (solver)")

@@ -86,12 +86,19 @@ def plot_main_curve(
     fig, axes = new_figure(1, 1, size=(6.5, 4.6))
     ax = axes[0, 0]
     if kind == "stress":
-        col, what = "gamma_dot", "Creep under constant stress: shear rate"
+        col, what = "gamma_dot", "Shear rate under stress control"
         m = finite(t, h[col]) & (t > 0)
-        ax.plot(t[m], np.abs(h[col][m]), lw=1.8)
+        g = h[col][m]
         set_log_if_positive(ax, "x", t[m])
-        set_log_if_positive(ax, "y", np.abs(h[col][m]))
-        ax.set_ylabel(f"shear rate |γ̇| {RATE}")
+        if np.any(g > 0) and np.any(g < 0):  # a reversal (a stress jump down): keep the sign
+            ax.plot(t[m], g, lw=1.8)
+            ax.set_yscale("symlog", linthresh=1e-3 * float(np.max(np.abs(g))))
+            ax.axhline(0.0, color="k", lw=0.6)
+            ax.set_ylabel(f"shear rate γ̇ {RATE} (symlog)")
+        else:
+            ax.plot(t[m], np.abs(g), lw=1.8)
+            set_log_if_positive(ax, "y", np.abs(g))
+            ax.set_ylabel(f"shear rate |γ̇| {RATE}")
     else:
         col, what = "sigma", "Stress response"
         m = finite(t, h[col])

@@ -152,11 +152,12 @@ def test_theta_reg_default_depends_on_the_solver():
     assert case_from_dict(_power_flow_curve()).material.relaxation.theta_reg == 1e-60
     gap = {**copy.deepcopy(GAP), "material": {**GAP["material"]}}
     gap["material"]["relaxation"] = {"law": "power", "n": 1.0, "lambda": 6.0}
-    # the gap's: 1e-16 of θ's scale (f·V/(2L))², README "Solvers and numerics" (QA 8a: units)
+    # the gap's: 1e-20 of θ's scale (f·V/(2L))², README "Solvers and numerics" (QA 8a, 9a)
     f = gap["material"].get("meso", {}).get("f", 1.0)
     V, L = gap["drive"]["value"], gap["gap"]["L"]
-    expected = 1e-16 * (f * V / (2.0 * L)) ** 2
-    assert case_from_dict(gap).material.relaxation.theta_reg == pytest.approx(expected, rel=1e-12)
+    expected = 1e-20 * (f * V / (2.0 * L)) ** 2
+    reg = case_from_dict(gap).material.relaxation.theta_reg
+    assert reg == pytest.approx(expected, rel=1e-12, abs=0.0)
     gap["material"]["relaxation"]["theta_reg"] = 1e-20  # a given value is kept
     assert case_from_dict(gap).material.relaxation.theta_reg == 1e-20
 

@@ -73,6 +73,8 @@ def _tolerance_notes(case: s.Case) -> list[str]:
     small it resolves θ only to a large fraction of its scale (QA 8a: the shear-wave case's T_m_mean
     was 4e-4 off at rtol 1e-6, 5.5e-5 with T_m in other units)."""
     tm = case.time
+    if case.drive.control == "stress" and runs_on_ode_core(case):
+        return []  # the ODE core carries ln θ there (dimensionless): atol_theta has no effect (QA 9a)
     a_theta = tm.atol_theta if tm.atol_theta is not None else tm.atol
     scale = theta_scale(case)
     if a_theta <= THETA_ATOL_NOTE * scale:
@@ -120,9 +122,12 @@ def uniform_blockers(case: s.Case) -> list[str]:
 # and kept a state at rest that Eq. (51) fluidizes from T_m = 1e-9). Gap: the solid's θ → 0 makes the
 # slope matter — 1e-24 took 4.3x the steps of 1e-16 on the nonlocal-fluidization case at P2.
 # The gap's is relative to θ's scale in the case's units, `theta_scale` (QA 8a: an absolute 1e-16 put a
-# slow power-law flow +0.75 % off written in ms and +65 % with another T_m unit).
+# slow power-law flow +0.75 % off written in ms and +65 % with another T_m unit), and 1e-20 of it: under
+# stress control θ_s = (fΣ/η)² bounds θ from above, and a creep at x·Σ/η is off by ~(1 − n/2)·1e-20/x²
+# in 1/τ (QA 9a: x = 1e-8 decayed ×0.02 in 10 s at 1e-16·θ_s; 1.5e-4 now). Steps of nonlocal-
+# fluidization at P2: 1319 (1e-16·θ_s), 1408 (1e-20), 3812 (1e-24), 2217 (1e-30); at P1 1217 → 1247.
 THETA_REG_UNIFORM = 1e-60
-THETA_REG_GAP = 1e-16
+THETA_REG_GAP = 1e-20
 
 
 def _drive_magnitude(drive: s.Drive) -> float:
@@ -135,7 +140,8 @@ def _drive_magnitude(drive: s.Drive) -> float:
     return max((abs(float(v)) for v in vals if v is not None), default=0.0)
 
 
-def _profile_max(p) -> float:
+def profile_max(p) -> float:
+    """max |value| of a number or a `Profile` (its levels; 0 for an empty table)."""
     if isinstance(p, (int, float)):
         return abs(float(p))
     vals = [getattr(p, k, None) for k in ("value", "left", "right", "inside", "outside")]
@@ -147,18 +153,22 @@ def _profile_max(p) -> float:
 def theta_scale(case: s.Case) -> float:
     """θ = T_m²'s natural scale in the case's units: (f·γ̇_ref)², γ̇_ref the drive's rate scale —
     max|V|/(2L) under rate control with a gap section, max|γ̇| without one, max|Σ|/η under stress
-    control (the `tegap.gap.problem.rate_scale` of the run) —; without a drive the largest initial T_m²;
-    else 1. A default that is a number of θ must be a multiple of this to mean the same in any units."""
+    control (the `tegap.gap.problem.rate_scale` of the run) —; without a drive K·max|ε(0)|/η, else the
+    largest initial T_m²; else 1. A default that is a number of θ must be a multiple of this to mean the same in any units."""
     mag = _drive_magnitude(case.drive)
     eta = float(case.material.eta)
     if case.drive.control == "stress":
         rate = mag / eta if eta > 0 else 0.0
     else:
         rate = mag / (2.0 * case.gap.L) if case.gap is not None else mag
+    if not (rate > 0 and math.isfinite(rate)) and eta > 0:
+        # no drive: the rate at which the initial elastic stress K·max|ε| relaxes through η (QA 9a:
+        # a stopped gap relaxing a pre-strain got an absolute θ_reg, +1.2 % in σ written in ms)
+        rate = float(case.material.K) * profile_max(case.initial.eps_e) / eta
     fr = float(case.material.meso.f) * rate
     theta = fr * fr  # (a product overflows to inf where ** raised: Σ = 1e300)
     if not (theta > 0 and math.isfinite(theta)):
-        tm = _profile_max(case.initial.T_m)
+        tm = profile_max(case.initial.T_m)
         theta = tm * tm
     return theta if theta > 0 and math.isfinite(theta) else 1.0
 

@@ -87,10 +87,18 @@ def _critical(P: GapProblem, y: np.ndarray, gd0: float | None, sigma0: float | N
 def _stress_rate(P, sc, sigma0, state) -> np.ndarray:
     """Largest γ̇ ≥ 0 with Kε^c(γ̇) + ηγ̇ = Σ at every point (grid scan, then bisection)."""
     m = P.model
-    top = abs(sigma0) / m.eta if m.eta > 0 else abs(sigma0) / m.K * 1e3
+    # 24 decades below the bound |Σ|/η (σ^e ≥ 0 on the flow curve), as the uniform core's
+    # `critical_rate` (10 decades missed a creep 12 decades below it, QA 9a); without η (ρ > 0) no bound:
+    # 24 decades either side of the meso rate r_m (Σ/K·1e3 was a strain taken for a rate: in hours the
+    # flowing state was missed, QA 9a)
+    if m.eta > 0:
+        top = abs(sigma0) / m.eta
+        grid = np.geomspace(top * 1e-24, top, 481)
+    else:
+        r_m = float(m.material.meso.r_m)
+        grid = np.geomspace(r_m * 1e-12, r_m * 1e12, 481)
     # positive rates only: at γ̇ = 0 the state is at rest (any Σ below Kε^c holds), and F's jump there
     # is no root — without one the point has no flowing branch and stays at rest (γ̇ = 0)
-    grid = np.geomspace(top * 1e-10, top, 400)
 
     def F(gd):
         e, ed, th = state(gd)

@@ -9,6 +9,7 @@ profile with its K(ρ₂)/K and λ(ρ₂)/λ scales (`tegap.model.material.densi
 from __future__ import annotations
 
 import hashlib
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 
@@ -298,7 +299,10 @@ def rate_scale(P: GapProblem) -> float:
     mag = P.drive.magnitude()
     if P.control == "rate":
         return mag / (2.0 * P.mesh.L)
-    return mag / eta if eta > 0 else mag
+    if eta > 0:
+        return mag / eta
+    rho, K = float(P.model.material.rho), float(P.model.K)  # no η: the elastic wave's Σ/√(ρK)
+    return mag / math.sqrt(rho * K) / (2.0 * P.mesh.L) if rho > 0 and K > 0 else 0.0
 
 
 def layout_signature(P: GapProblem) -> str:

@@ -16,6 +16,7 @@ Events (root functions, evaluated once per step and during root finding):
 from __future__ import annotations
 
 import logging
+import math
 import time as _time
 from dataclasses import dataclass, field
 
@@ -117,11 +118,22 @@ def _locate(P: GapProblem, y, yp, rtol, atol) -> tuple[float | None, str | None]
     return float(lay.pos[i]), FIELD_NAMES.get(lay.field[i], lay.field[i])
 
 
-def velocity_scale(P: GapProblem) -> float:
-    """V_ref: the drive's largest wall velocity (rate control) or L·Σ_max/η (stress control)."""
+def _stress_velocity(P: GapProblem, sigma: float) -> float:
+    """The wall velocity a stress drives: L·σ/η, or σ/√(ρK) (the elastic wave's) without η."""
     m = P.model.material
+    if m.eta > 0:
+        return P.mesh.L * sigma / m.eta
+    return sigma / math.sqrt(m.rho * P.model.K) if m.rho > 0 else 0.0
+
+
+def velocity_scale(P: GapProblem) -> float:
+    """V_ref: the drive's largest wall velocity (rate control) or the velocity its largest stress drives
+    (stress control: L·Σ_max/η, Σ_max/√(ρK) without η); with no drive 1 in the case's units. (QA 9a: a
+    stress taken for a velocity with η = 0 made the steps depend on the stress unit. With no drive the
+    velocity the initial stress K·max|ε(0)| drives, L·Kε/η, was tried: a stopped gap relaxing a 1e-5
+    pre-strain then failed IDACalcIC in every unit, so the fixed 1 stays — unit-dependent, README.)"""
     mag = P.drive.magnitude()
-    v_ref = mag if P.control == "rate" else (P.mesh.L * mag / m.eta if m.eta > 0 else mag)
+    v_ref = mag if P.control == "rate" else _stress_velocity(P, mag)
     return v_ref if np.isfinite(v_ref) and v_ref > 0 else 1.0
 
 

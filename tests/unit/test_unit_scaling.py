@@ -46,9 +46,9 @@ def test_critical_stress_start_is_found_in_any_time_unit():
     )  # the physics: Σ/η_0 on the plateau
     assert first_s["eps_d"] == pytest.approx(0.5, rel=1e-6)
     first_ms, final_ms = runs[1e3]
-    assert first_ms["gamma_dot"] * 1e3 == pytest.approx(first_s["gamma_dot"], rel=1e-9)
+    assert first_ms["gamma_dot"] * 1e3 == pytest.approx(first_s["gamma_dot"], rel=1e-9, abs=0.0)
     assert first_ms["N1"] == pytest.approx(first_s["N1"], rel=1e-9)
-    assert final_ms["gamma_dot"] * 1e3 == pytest.approx(final_s["gamma_dot"], rel=1e-6)
+    assert final_ms["gamma_dot"] * 1e3 == pytest.approx(final_s["gamma_dot"], rel=1e-6, abs=0.0)
 
 
 def test_decay_window_edges_hold_their_nodes_in_any_length_unit():
@@ -171,3 +171,41 @@ def test_atol_theta_resolves_theta_in_its_own_units():
     bad = Recorder()
     uniform.solve(case_from_dict(_tm_unit_case(s_T)), bad)
     assert np.max(np.abs(bad.column("T_m") / s_T / tm_ref - 1.0)) > 1e-3
+
+
+def test_a_small_initial_T_m_under_stress_is_kept():
+    """The stress-control seed 1e-8·f·|γ̇(0)| replaced a given T_m = 1e-12 by 1e-7; with the aging
+    meso law Eq. (41) (θ = 0 a fixed point that shear destabilises) the material then fluidized
+    (γ̇(10) = 6.67) where it stays nearly at rest (QA 9b). Reference: Radau of MODEL.md §3 with
+    Eq. (41), γ̇ = (Σ − Kε)/η."""
+    import math
+
+    from scipy.integrate import solve_ivp
+
+    K, eta, lam, r_m, T1, sigma = 1.0, 0.1, 3.0, 2.0, 0.5, 1.0
+    raw = {
+        "name": "seed",
+        "solver": "uniform",
+        "material": {
+            "K": K,
+            "eta": eta,
+            "corotational": False,
+            "relaxation": {"law": "power", "n": 1.0, "lambda": lam},
+            "meso": {"r_m": r_m, "T1": T1},
+        },
+        "drive": {"control": "stress", "value": sigma},
+        "initial": {"eps_e": 0.0, "T_m": 1e-12},
+        "time": {"t_end": 10.0, "rtol": 1e-8, "atol": 1e-14},
+        "output": {"times": {"count": 4}},
+    }
+    fin = uniform.solve(case_from_dict(raw), Recorder())
+
+    def rhs(t, u):
+        e, th = u
+        gd = (sigma - K * e) / eta
+        return [gd - lam * math.sqrt(max(th, 0.0)) * e, -r_m * th / (th + T1 * T1) * (th - gd * gd)]
+
+    sol = solve_ivp(rhs, (0.0, 10.0), [0.0, 1e-24], method="Radau", rtol=1e-11, atol=1e-30)
+    gd_ref = (sigma - K * sol.y[0, -1]) / eta
+    assert gd_ref < 0.01  # the reference stays near rest
+    assert fin.final["gamma_dot"] == pytest.approx(gd_ref, rel=1e-4, abs=0.0)

@@ -155,5 +155,9 @@ def initial_state(case, system) -> np.ndarray:
         top = f * system.drive.magnitude() / mm.eta if mm.eta > 0 else 0.0
         floor = THETA_FLOOR * top * top if top > 0 else THETA_FLOOR
         floor = max(floor, 1e-300)  # ln θ needs θ > 0: a Σ of 1e-185 underflowed it to 0
-        th = max(th, floor, (1e-8 * f * gd0) ** 2)
+        if (
+            not th > 0
+        ):  # only a start from T_m = 0 is seeded: a given T_m > 0 is kept (QA 9b: the seed
+            # replaced T_m = 1e-12 by 1e-7 and, with Eq. (41), fluidized a material that stays at rest)
+            th = max(floor, (1e-8 * f * gd0) ** 2)
     return system.pack(e, ed, th, gd, comp)

@@ -109,11 +109,13 @@ def _solids(
     return out
 
 
-def _rate_scale(frame: Frame, L: float, eta: float | None) -> float:
+def _rate_scale(frame: Frame, L: float, eta: float | None, control: str | None = None) -> float:
     """The drive's rate scale: max(|V|/(2L), |σ_wall|/η) (the mean rate of the wall velocity, and the rate a
-    viscous flow under the wall stress would have); nan when the frame records neither."""
+    viscous flow under the wall stress would have); under rate control |V|/(2L) alone, the scale of the
+    history's floor (`tegap.gap.problem.rate_scale`: with σ_wall/η a prescribed slow flow at small η read
+    as round-off, QA 9b); nan when the frame records neither."""
     cands = [abs(_wall_velocity(frame)) / (2.0 * L)]
-    if eta is not None and eta > 0:
+    if eta is not None and eta > 0 and control != "rate":
         cands.append(abs(_wall_stress(frame)) / eta)
     cands = [c for c in cands if np.isfinite(c)]
     return max(cands) if cands else float("nan")
@@ -145,7 +147,11 @@ def _no_flow(frame: Frame, threshold: float, gmax: float, scale: float, rtol: fl
 
 
 def band_width(
-    frame: Frame, threshold: float = 0.5, eta: float | None = None, rtol: float = 1e-8
+    frame: Frame,
+    threshold: float = 0.5,
+    eta: float | None = None,
+    rtol: float = 1e-8,
+    control: str | None = None,
 ) -> dict[str, Any]:
     """Total width of the shear bands, the regions with |γ̇| ≥ threshold·max|γ̇| (MODEL.md S1).
 
@@ -160,7 +166,8 @@ def band_width(
       (None when the bands fill the gap);  sigma: the wall stress (scalars `wall_stress`, else σ at y = L);
       d_lever: (V/2 − γ̇_S L)/(γ̇_B − γ̇_S), from ∫γ̇ dy = V/2 with V the wall velocity (`wall_velocity`,
       else v(L) − v(0));  n_bands: number of bands.
-    No flow: when max|γ̇| ≤ rtol·S, S the drive's rate scale max(|V|/(2L), |σ_wall|/η) (η given), the
+    No flow: when max|γ̇| ≤ rtol·S, S the drive's rate scale max(|V|/(2L), |σ_wall|/η) (η given; |V|/(2L)
+    alone under `control="rate"`), the
     rates are within the integrator's relative error of the drive's rate — round-off, not a flow — and
     d is None with a "reason" (also for max|γ̇| = 0).
     Homogeneous flow: when no solid is left (min|γ̇| ≥ threshold·max: the band fills the gap) or the band
@@ -175,7 +182,7 @@ def band_width(
     g = np.abs(g)
     gmax = float(np.max(g))
     L = float(frame.y_nodes[-1] - frame.y_nodes[0])  # type: ignore[index]
-    scale = _rate_scale(frame, L, eta)
+    scale = _rate_scale(frame, L, eta, control)
     if not gmax > 0 or (np.isfinite(scale) and gmax <= rtol * scale):
         return _no_flow(frame, threshold, gmax, scale, rtol)
     level = threshold * gmax

@@ -129,7 +129,11 @@ def run_analysis(case: Any, frames: Sequence[Frame]) -> dict[str, Any]:
         bw = spec.band_width
         out["band_width"] = _guard(
             lambda: band_width(
-                need_last(), threshold=bw.threshold, eta=_eta(case), rtol=_rtol(case)
+                need_last(),
+                threshold=bw.threshold,
+                eta=_eta(case),
+                rtol=_rtol(case),
+                control=case.drive.control if case is not None else None,
             )
         )
     if spec.decay_length is not None:

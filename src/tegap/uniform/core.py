@@ -132,7 +132,8 @@ def solve(case, observer) -> Final:
         sc = frame_scalars(system, t, yk, budget)
         if system.lay.stress:
             d = abs(sc["sigma_e"] + system.eta * sc["gamma_dot"] - sc["sigma"])
-            drift[0] = max(drift[0], d / max(abs(sc["sigma"]), 1e-300))
+            # relative to max|Σ| of the drive: |Σ(t)| made round-off look large where Σ crosses 0 (QA 9b)
+            drift[0] = max(drift[0], d / max(abs(system.drive.magnitude()), 1e-300))
         observer.frame(Frame(t=float(t), scalars=sc))
 
     def is_out(t: float) -> bool:

@@ -85,3 +85,25 @@ def test_stress_control_matches_radau_to_the_tolerance(rtol, corot):
     assert fin.extra["stress_constraint_drift"] < 1e-14
     sig = rec.column("sigma_e") + ETA * gd
     np.testing.assert_allclose(sig, SIGMA, rtol=1e-14)
+
+
+def test_hybrid_rest_branch_keeps_the_creep_relation():
+    """Below the threshold the hybrid law's rate 1/τ = λ₁θ/(T₀ + T_m) ∝ T_m² vanishes with T_m, so
+    q = γ̇/T_m → 0: carried with the absolute atol it became noise (QA 9b: 99 of 201 rows γ̇ < 0
+    under Σ > 0, γ̇(200) = 1e-106 against 1.5e-174). On the rest branch (T_m ≪ T₀) θ decays as
+    e^{−r_m t}, and so does 1/τ ∝ θ; with γ̇ = Kδ/η, δ = Σ/K − ε, Eq. (3a) gives
+    −δ' = r_m δ = Kδ/η − ε/τ, i.e. γ̇ = (ε/τ)·(K/η)/(K/η − r_m): γ̇(T₀ + T_m)/(θε) = λ₁(K/η)/(K/η − r_m)."""
+    lam1, T0 = 10.0, 0.05
+    raw = _raw(1e-8, False)
+    raw["material"]["relaxation"] = {"law": "hybrid", "lambda1": lam1, "T0": T0}
+    raw["drive"]["value"] = 0.05
+    raw["time"].update(t_end=200.0)
+    raw["output"] = {"times": {"count": 200}}
+    rec = Recorder()
+    uniform.solve(case_from_dict(raw), rec)
+    gd, tm, eps = rec.column("gamma_dot"), rec.column("T_m"), rec.column("eps_e")
+    assert np.all(gd > 0)
+    late = rec.column("t") > 100.0
+    ratio = gd[late] * (T0 + tm[late]) / (tm[late] ** 2 * eps[late])
+    assert tm[-1] < 1e-80  # deep on the rest branch
+    np.testing.assert_allclose(ratio, lam1 * (K / ETA) / (K / ETA - RM), rtol=1e-6)  # 12.5

@@ -45,6 +45,9 @@ class LegResult:
     outputs: list[tuple[float, np.ndarray]] = field(default_factory=list)
 
 
+Q_ATOL = 1e-250  # the absolute tolerance of q = γ̇/T_m (stress control): none above underflow
+
+
 def atol_vector(system: UniformSystem, atol: float, atol_theta: float | None = None) -> np.ndarray:
     """Per-unknown absolute tolerance: `atol` for strains, θ and γ̇; `min(atol, rtol-like 1e-9)` for
     ln θ is handled by the caller's rtol; quadratures get atol·1e-2 (they start at 0 and are small
@@ -55,6 +58,10 @@ def atol_vector(system: UniformSystem, atol: float, atol_theta: float | None = N
     a[lay.quad("gamma")] = atol
     if lay.stress:
         a[lay.th] = max(atol, 1e-10)  # u = ln θ: dimensionless
+        # q = γ̇/T_m relative only: with `atol` it became noise once below it on the hybrid law's rest
+        # branch (1/τ ∝ T_m², so q ∝ T_m → 0): 99 of 201 rows had γ̇ < 0 under Σ > 0 and γ̇(200) was
+        # 1e-106 against 1.5e-174 (QA 9b); now 1.5e-174, at 3x the steps of that branch
+        a[lay.gd] = Q_ATOL
     elif atol_theta is not None:
         a[lay.th] = atol_theta  # θ in its own units (`time.atol_theta`)
     return a

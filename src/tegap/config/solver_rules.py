@@ -65,7 +65,6 @@ def case_notes(case: s.Case) -> list[str]:
     return notes
 
 
-THETA_ATOL_NOTE = 1e-4  # atol_θ above this fraction of θ's scale leaves T_m unresolved where small
 
 
 def _tolerance_notes(case: s.Case) -> list[str]:
@@ -77,7 +76,9 @@ def _tolerance_notes(case: s.Case) -> list[str]:
         return []  # the ODE core carries ln θ there (dimensionless): atol_theta has no effect (QA 9a)
     a_theta = tm.atol_theta if tm.atol_theta is not None else tm.atol
     scale = theta_scale(case)
-    if a_theta <= THETA_ATOL_NOTE * scale:
+    # above rtol·θ_s the absolute tolerance, not rtol, sets θ's accuracy at its own scale (QA 9a: a
+    # threshold of 1e-4·θ_s missed 300× rtol effects; rtol·θ_s is silent on every shipped case)
+    if a_theta <= tm.rtol * scale:
         return []
     key = "time.atol_theta" if tm.atol_theta is not None else "time.atol"
     return [

@@ -65,8 +65,6 @@ def case_notes(case: s.Case) -> list[str]:
     return notes
 
 
-
-
 def _tolerance_notes(case: s.Case) -> list[str]:
     """`time.atol` is one number for ε (dimensionless) and θ = T_m² (units of θ): in units where θ is
     small it resolves θ only to a large fraction of its scale (QA 8a: the shear-wave case's T_m_mean

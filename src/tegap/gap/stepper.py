@@ -408,6 +408,17 @@ class Stepper:
             y[P.dens.qL] = P.dens.mass
 
     def run(self, legs, y, yp, emit, first: bool, t_out: np.ndarray) -> Outcome:
+        """`_run`, and a run that stops early (a failure, or an interruption raised by the checkpoint
+        callback inside `emit`) carries the counters so far (QA 9b: an interrupted run's summary had
+        null steps)."""
+        try:
+            return self._run(legs, y, yp, emit, first, t_out)
+        except RunFailure as failure:
+            if not failure.stats:
+                failure.stats = self.stats_so_far()
+            raise
+
+    def _run(self, legs, y, yp, emit, first: bool, t_out: np.ndarray) -> Outcome:
         """Integrate over `legs` (arrays of times; leg[0] is the start). `first`: leg 0 starts the run
         (its start is an output time and E0 is set there). Frames at a jump carry the state after it."""
 

@@ -141,47 +141,56 @@ def solve(case, observer) -> Final:
 
     legs = segments(t_out, drive.breakpoints(case.time.t_end))
     y = _reimpose_rate(system, 0.0, y)
-    emit(0.0, y)
     t_last, last_system = 0.0, system
     extra: dict = {}
-    for k, leg in enumerate(legs):
-        y = _reimpose_rate(system, float(leg[0]), y)
-        if k > 0 and is_out(float(leg[0])):
-            emit(float(leg[0]), y)  # a frame at a jump carries the state after it (as the gap's)
-        t_jump = float(leg[-1]) if k < len(legs) - 1 else None
-        leg_system = system.on_leg(float(leg[-1]))  # the drive's left limit at the leg's end
+    try:
+        emit(0.0, y)
+        for k, leg in enumerate(legs):
+            y = _reimpose_rate(system, float(leg[0]), y)
+            if k > 0 and is_out(float(leg[0])):
+                emit(
+                    float(leg[0]), y
+                )  # a frame at a jump carries the state after it (as the gap's)
+            t_jump = float(leg[-1]) if k < len(legs) - 1 else None
+            leg_system = system.on_leg(float(leg[-1]))  # the drive's left limit at the leg's end
 
-        def on_output(t: float, yk: np.ndarray, t_jump=t_jump, leg_system=leg_system) -> None:
-            if t_jump is not None and t == t_jump:
-                return  # the leg's end is the next leg's start: emitted there, after the jump
-            emit(t, yk, leg_system)
+            def on_output(t: float, yk: np.ndarray, t_jump=t_jump, leg_system=leg_system) -> None:
+                if t_jump is not None and t == t_jump:
+                    return  # the leg's end is the next leg's start: emitted there, after the jump
+                emit(t, yk, leg_system)
 
-        with captured(log):
-            res = integrate_leg(
-                leg_system,
-                y,
-                leg,
-                time=case.time,
-                stats=stats,
-                on_output=on_output,
-                event=event_fn,
-            )
-        y, t_last, last_system = res.y_end, res.t_end, leg_system
-        if res.event is not None:
-            s = leg_system.decode(t_last, y)
-            sig_e = leg_system.sigma_e(s)[0]
-            sigma = s.sigma_drive if s.sigma_drive is not None else sig_e + system.eta * s.gamma_dot
-            extra["static_yield"] = {
-                "t": t_last,
-                "sigma": float(sigma),
-                "sigma_e": sig_e,
-                "eps_e": s.eps,
-                "eps_d": s.eps_d,
-                "gamma_dot": s.gamma_dot,
-            }
-            log.info("static yield at t = %.6g, sigma = %.6g", t_last, sigma)
-            emit(t_last, y, leg_system)
-            break
+            with captured(log):
+                res = integrate_leg(
+                    leg_system,
+                    y,
+                    leg,
+                    time=case.time,
+                    stats=stats,
+                    on_output=on_output,
+                    event=event_fn,
+                )
+            y, t_last, last_system = res.y_end, res.t_end, leg_system
+            if res.event is not None:
+                s = leg_system.decode(t_last, y)
+                sig_e = leg_system.sigma_e(s)[0]
+                sigma = (
+                    s.sigma_drive if s.sigma_drive is not None else sig_e + system.eta * s.gamma_dot
+                )
+                extra["static_yield"] = {
+                    "t": t_last,
+                    "sigma": float(sigma),
+                    "sigma_e": sig_e,
+                    "eps_e": s.eps,
+                    "eps_d": s.eps_d,
+                    "gamma_dot": s.gamma_dot,
+                }
+                log.info("static yield at t = %.6g, sigma = %.6g", t_last, sigma)
+                emit(t_last, y, leg_system)
+                break
+    except RunFailure as failure:  # a failure or an interruption: the counters so far (QA 9b)
+        if not failure.stats:
+            failure.stats = stats.as_dict()
+        raise
     return _finish(last_system, budget, y, t_last, stats, wall0, drift[0], extra, observer)
 
 

@@ -1,0 +1,44 @@
+"""An interrupted run's summary.json keeps the counters so far (QA 9b: steps, rhs_evals and
+jac_evals were null after SIGTERM; failed runs had them)."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from tegap import interrupt
+from tegap.config import case_from_dict
+from tegap.run import run_case
+
+MATERIAL = {
+    "K": 1.0,
+    "eta": 0.1,
+    "relaxation": {"law": "power", "n": 1.0, "lambda": 3.0},
+    "meso": {"r_m": 2.0},
+}
+
+
+@pytest.mark.parametrize("solver", ["uniform", "gap"])
+def test_interrupted_summary_has_the_step_counts(tmp_path, solver):
+    raw = {
+        "name": "stop",
+        "solver": solver,
+        "material": MATERIAL,
+        "drive": {"control": "rate", "value": 1.0},
+        "initial": {"eps_e": 0.0, "T_m": 0.1},
+        "time": {"t_end": 5.0, "rtol": 1e-6},
+        "output": {"times": {"count": 10}, "plots": False},
+    }
+    interrupt.request()
+    try:
+        with pytest.raises(interrupt.Interrupted):
+            run_case(case_from_dict(raw), tmp_path / solver, quiet=True)
+    finally:
+        interrupt.clear()
+    summary = json.loads((tmp_path / solver / "summary.json").read_text())
+    assert summary["failure"]["kind"] == "interrupted"
+    stats = summary["stats"]
+    # the flag is up from the start: the run stops at its first frame, after 0 steps (a count, not null)
+    for key in ("steps", "rhs_evals"):
+        assert isinstance(stats[key], int) and stats[key] >= 0, key

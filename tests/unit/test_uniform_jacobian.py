@@ -8,6 +8,7 @@ import pytest
 from tegap.config import case_from_dict
 from tegap.drive import DriveSignal
 from tegap.uniform.core import make_system
+from tests.unit.fd import central_jacobian
 
 BASE = {
     "name": "jac",
@@ -76,13 +77,7 @@ def test_jacobian_matches_central_differences(variant, rng):
         y[lay.q0 :] = rng.uniform(0, 1, len(y) - lay.q0)
         t = rng.uniform(0.1, 0.9)
         J = system.jac(t, y)
-        fd = np.zeros_like(J)
-        for j in range(lay.n):
-            h = 1e-6 * max(1.0, abs(y[j]))
-            yp, ym = y.copy(), y.copy()
-            yp[j] += h
-            ym[j] -= h
-            fd[:, j] = (system.rhs(t, yp) - system.rhs(t, ym)) / (2 * h)
+        fd = central_jacobian(system.rhs, t, y)
         ns = lay.n_state
         scale = np.max(np.abs(fd[:ns, :ns])) + 1.0
         assert np.max(np.abs(J[:ns, :ns] - fd[:ns, :ns])) < 1e-6 * scale, variant

@@ -9,6 +9,7 @@ from tegap.config import case_from_dict
 from tegap.drive import DriveSignal
 from tegap.uniform.core import make_system
 from tegap.uniform.reduced import EpsFromStress, reduction
+from tests.unit.fd import central_jacobian
 
 MATERIAL = {
     "K": 3.0,
@@ -53,13 +54,7 @@ def test_reduced_jacobian_matches_central_differences(variant, rng):
             float(system.drive.value(t)), rel=1e-13, abs=1e-15
         )
         J = red.jac(t, z)
-        fd = np.zeros_like(J)
-        for j in range(red.n):
-            h = 1e-6 * max(1.0, abs(z[j]))
-            zp, zm = z.copy(), z.copy()
-            zp[j] += h
-            zm[j] -= h
-            fd[:, j] = (red.rhs(t, zp) - red.rhs(t, zm)) / (2 * h)
+        fd = central_jacobian(red.rhs, t, z)
         ns = lay.n_state - 1
         scale = np.max(np.abs(fd[:ns, :ns])) + 1.0
         assert np.max(np.abs(J[:ns, :ns] - fd[:ns, :ns])) < 1e-6 * scale, variant

@@ -165,6 +165,31 @@ def test_critical_start_is_the_state_of_the_drive_before_t0(control):
     np.testing.assert_allclose(rg.column("T_m_mean"), ru.column("T_m"), rtol=1e-6)
 
 
+@pytest.mark.parametrize("before", [None, 0.0])
+def test_critical_start_under_zero_stress_is_rest_on_both_solvers(before):
+    """No stress before t = 0 (a protocol without `initial_value`, or `initial_value: 0`): the
+    critical state is rest, ε = 0 and T_m = 0. The gap's rate scan took a geometric grid up to
+    |Σ|/η = 0 and crashed with an internal error and no summary (QA 10a); the uniform core ran."""
+    from tegap import uniform
+
+    raw = _critical_case("stress", "gap")
+    raw["drive"] = {"control": "stress", "protocol": [{"until": 1.0, "value": 0.15}]}
+    if before is not None:
+        raw["drive"]["initial_value"] = before
+    rg, ru = Recorder(), Recorder()
+    gap.solve(case_from_dict(raw), rg)
+    uniform.solve(case_from_dict({**raw, "solver": "uniform"}), ru)
+    assert rg.column("eps_e_mean")[0] == 0.0 and ru.column("eps_e")[0] == 0.0
+    # T_m = 0, or the seed ln θ needs: at most 1e-8 of the rate f·Σ/η would heat (uniform core)
+    seed = 1e-8 * F * 0.15 / ETA
+    assert 0.0 <= rg.column("T_m_mean")[0] <= seed
+    assert 0.0 < ru.column("T_m")[0] <= seed * (1 + 1e-12)
+    # then the creep under 0.15 on both: V = 2Lγ̇
+    v = rg.column("wall_velocity")[1:]
+    np.testing.assert_allclose(v / 4.0, ru.column("gamma_dot")[1:], rtol=1e-6)
+    np.testing.assert_allclose(rg.column("T_m_mean")[1:], ru.column("T_m")[1:], rtol=1e-6)
+
+
 def test_frame_at_a_stress_jump_carries_the_state_after_it():
     """Uniform core: at a protocol jump that is an output time the row holds the post-jump γ̇
     (σ = σ^e + ηγ̇ with the new Σ), as the gap's frame does; no rows at jumps that are not output

@@ -87,6 +87,8 @@ def _critical(P: GapProblem, y: np.ndarray, gd0: float | None, sigma0: float | N
 def _stress_rate(P, sc, sigma0, state) -> np.ndarray:
     """Largest γ̇ ≥ 0 with Kε^c(γ̇) + ηγ̇ = Σ at every point (grid scan, then bisection)."""
     m = P.model
+    if sigma0 == 0.0:  # no stress before t = 0: the critical state is rest (ε = 0, T_m = 0)
+        return np.zeros(sc.K.shape)
     # 24 decades below the bound |Σ|/η (σ^e ≥ 0 on the flow curve), as the uniform core's
     # `critical_rate` (10 decades missed a creep 12 decades below it, QA 9a); without η (ρ > 0) no bound:
     # 24 decades either side of the meso rate r_m (Σ/K·1e3 was a strain taken for a rate: in hours the

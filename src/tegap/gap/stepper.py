@@ -34,6 +34,7 @@ log = logging.getLogger(__name__)
 
 ROOT_RETURN = 2
 IDA_TOO_MUCH_WORK = -1  # IDA_TOO_MUCH_WORK: time.max_steps reached before tout
+_TINY = float(np.finfo(float).tiny)  # a root function's stand-in for exactly 0 (`_make_events`)
 QUADRATURE_ATOL = 1e30  # an absolute tolerance that takes an unknown out of IDA's error test
 FIELD_NAMES = {
     "theta": "T_m",
@@ -261,6 +262,10 @@ class Stepper:
                 out[2] = float(np.min(elasticity.yield_margin(f["e"], f["ed"], K1, mat.quartic_K2)))
             else:
                 out[2] = 1.0
+            # never exactly 0: near its root a band-edge function is round-off noise (±1e-13 of 12
+            # on QA 10a's creep), and a 0.0 both at a root and a hair after it is IDA's "root found
+            # at and very near t" (IDA_ILL_INPUT, the run failed); 0 counts as positive instead
+            out[out == 0.0] = _TINY
 
         return events
 
@@ -450,6 +455,7 @@ class Stepper:
                 emit(t0, y, yp)
             t_end_leg = float(leg[-1])
             y_start, yp_start, retried = y, yp, False
+            t_ok = t0  # the latest time IDA returned from
             for t_target in leg[1:]:
                 while True:
                     try:
@@ -475,14 +481,19 @@ class Stepper:
                         continue
                     if not res.success:
                         kind = "too_many_steps" if res.status == IDA_TOO_MUCH_WORK else "diverged"
+                        t_fail = float(res.t)
+                        unset = 0.0 < abs(t_fail) < _TINY  # IDA_ILL_INPUT leaves it so (6.9e-310)
+                        if unset or not t_ok <= t_fail <= t_end_leg:
+                            t_fail = max(self._t_seen, t_ok)
                         raise self._fail(
-                            f"IDA: {res.message}{self._first_negative_text(float(res.t))}",
-                            float(res.t),
+                            f"IDA: {res.message}{self._first_negative_text(t_fail)}",
+                            t_fail,
                             res.y,
                             res.yp,
                             kind=kind,
                         )
                     y, yp = res.y.copy(), res.yp.copy()
+                    t_ok = float(res.t)
                     if res.status != ROOT_RETURN:
                         break
                     which = res.i_events[-1]

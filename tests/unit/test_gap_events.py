@@ -1,0 +1,105 @@
+"""The gap stepper's root functions and IDA failures that leave the time unset (QA 10a)."""
+
+from __future__ import annotations
+
+import types
+
+import numpy as np
+import pytest
+
+from tegap import gap
+from tegap.config import case_from_dict
+from tegap.errors import RunFailure
+from tegap.gap.problem import build_problem
+from tegap.gap.residual import Residual
+from tegap.gap.stepper import Stepper
+from tegap.results import Recorder
+
+
+def _raw(**over) -> dict:
+    raw = {
+        "name": "events",
+        "solver": "gap",
+        "material": {
+            "K": 1.0,
+            "eta": 0.1,
+            "relaxation": {"law": "power", "n": 1.0, "lambda": 3.0},
+            "meso": {"r_m": 1.0, "D": 0.05},
+        },
+        "gap": {"L": 1.0, "elements": 8},
+        "drive": {"control": "stress", "value": 0.3},
+        "initial": {"eps_e": 0.0, "T_m": 0.2},
+        "time": {"t_end": 1.0},
+        "output": {"times": {"count": 3}, "plots": False, "vtu": False},
+    }
+    raw.update(over)
+    return raw
+
+
+def test_band_edge_root_functions_are_never_exactly_zero():
+    """Near its root a band-edge function is round-off noise; a 0.0 at a root and again a hair after
+    it is IDA's 'root found at and very near t' (IDA_ILL_INPUT: the run failed). At rest every
+    element rate is 0, so gde[0]² − ¼max(gde²) is exactly 0 there."""
+    P = build_problem(case_from_dict(_raw()))
+    stepper = Stepper(P, Residual(P))
+    y = np.zeros(P.layout.n)
+    y[P.layout.theta] = 0.04
+    out = np.full(3, np.nan)
+    stepper._events(0.0, y, np.zeros_like(y), out)
+    assert np.all(out != 0.0) and np.all(np.isfinite(out))
+    assert np.all(np.abs(out[:2]) < 1e-300)  # the stand-in for 0 moves no root
+
+
+def test_qa10a_creep_whose_band_edge_root_hit_zero_twice_runs_to_the_end():
+    """QA 10a's case (power law, wall T_m, a refined window): at t = 4.777 the upper band-edge
+    function was 0.0 at the root and at IDA's check a hair later, and the run failed with
+    'IDA: One of the function inputs is invalid., at t = 6.9e-310'."""
+    raw = {
+        "name": "ill-input",
+        "material": {
+            "K": 1.796,
+            "eta": 0.029429256,
+            "relaxation": {"law": "power", "n": 1.0, "lambda": 6.85},
+            "meso": {"r_m": 2.606, "f": 1.251, "D": 0.02486, "wall_T_m": {"upper": 0.9912}},
+        },
+        "gap": {"L": 6.13, "elements": 101, "refine": [{"y": 0.7287, "width": 1.226, "factor": 3}]},
+        "drive": {"control": "stress", "value": 0.3313},
+        "initial": {"T_m": 0.0, "eps_e": 0.1487},
+        "time": {"t_end": 8.788, "rtol": 1.0e-4, "atol": 1.0e-8},
+        "output": {"times": {"count": 4}, "plots": False, "vtu": False},
+    }
+    rec = Recorder()
+    fin = gap.solve(case_from_dict(raw), rec)
+    assert fin.final["t"] == pytest.approx(8.788)
+    assert rec.column("wall_stress") == pytest.approx(0.3313, rel=1e-6)
+
+
+def test_a_failure_without_a_time_from_ida_reports_the_last_time_reached(monkeypatch):
+    """scikit-sundae leaves `t` unset on some IDA errors (IDA_ILL_INPUT: 6.9e-310 in the message and
+    in summary.json's failure.t, QA 10a): the failure then carries the last time IDA reached."""
+    P = build_problem(case_from_dict(_raw()))
+    R = Residual(P)
+    stepper = Stepper(P, R)
+    real_step = stepper.ida.step
+    calls = {"n": 0}
+
+    def step(tout, **kw):
+        calls["n"] += 1
+        res = real_step(tout, **kw)
+        if calls["n"] < 2:
+            return res
+        bad = types.SimpleNamespace(**{k: getattr(res, k) for k in ("y", "yp", "nfev", "njev")})
+        bad.success, bad.status, bad.t = False, -22, 6.9e-310
+        bad.message = "One of the function inputs is invalid."
+        return bad
+
+    monkeypatch.setattr(stepper.ida, "step", step)
+    from tegap.gap.initial import initial_state
+
+    y0 = initial_state(P)
+    legs = [np.array([0.0, 0.5, 1.0])]
+    with pytest.raises(RunFailure) as err:
+        stepper.run(legs, y0, np.zeros_like(y0), lambda *a: None, first=True, t_out=legs[0])
+    t_fail = err.value.t
+    assert 0.5 <= t_fail <= 1.0, t_fail
+    assert "e-310" not in str(err.value)

@@ -9,6 +9,7 @@ with rtol; the aging / Eq. (41) variant reports its non-compliant terms apart an
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from tegap import gap
 from tegap.config import case_from_dict
@@ -125,3 +126,45 @@ def test_energy_budget_closes_with_a_modulus_graded_inside_elements():
     assert res[1e-8, 40] < 1e-8  # … not the mesh
     p2 = abs(gap.solve(_graded_modulus_case(1e-8, 10, order=2), Recorder()).energy["residual"])
     assert p2 < 1e-8
+
+
+def _strain_diffusion_case(elasticity: dict, order: int, rho: float) -> dict:
+    """QA 10a's case: an initial ε step relaxing by strain diffusion (D_e = 0.176) in a sheared gap."""
+    return {
+        "name": "energy-strain-diffusion",
+        "material": {
+            "K": 1.0,
+            "eta": 0.035,
+            "rho": rho,
+            "corotational": True,
+            "relaxation": {"law": "power", "n": 1.0, "lambda": 6.3},
+            "meso": {"r_m": 6.5, "D": 0.5},
+            "elasticity": elasticity,
+            "strain_diffusion": 0.176,
+        },
+        "gap": {"L": 7.72, "elements": 54, "order": order},
+        "drive": {"control": "rate", "value": 0.9152},
+        "initial": {
+            "T_m": 1.719,
+            "eps_e": {"type": "tanh", "y0": 4.0, "left": 0.0, "right": 0.2, "width": 0.5},
+        },
+        "time": {"t_end": 1.0, "rtol": 1e-8, "atol": 1e-12},
+        "output": {"times": {"count": 3}, "plots": False, "vtu": False},
+    }
+
+
+@pytest.mark.parametrize(
+    "order,rho", [(1, 0.0), (2, 0.0), (1, 0.44)], ids=["P1", "P2", "P1-inertia"]
+)
+def test_energy_budget_closes_with_strain_diffusion_and_quartic_elasticity(order, rho):
+    """The power of +D_e∂²ε is taken against ∂w/∂ε = 2σ^e (projected onto the strain space), not 2Kε:
+    with quartic elasticity (Eq. (19)) 2Kε left 3.8e-5 (2.4e-3 with inertia) at every mesh and rtol
+    (QA 10a). Linear elasticity closes to the same level, so the quartic budget is now as exact."""
+    quartic = {"law": "quartic", "K2": 4.4}
+    res = {}
+    for name, el in (("quartic", quartic), ("linear", {"law": "linear"})):
+        fin = gap.solve(case_from_dict(_strain_diffusion_case(el, order, rho)), Recorder())
+        res[name] = fin.energy["residual"]
+    print(f"P{order} rho {rho}: residual quartic {res['quartic']:.2e}, linear {res['linear']:.2e}")
+    assert abs(res["quartic"]) < 1e-6
+    assert abs(res["quartic"]) < 10 * max(abs(res["linear"]), 1e-8)

@@ -233,17 +233,14 @@ class JacobianPlan:
             prod("-ag_p", Sa, q.T @ _d(keep), part="yp")
             if Ed is not None:
                 prod("-ag_d", Sa, Ed)
-        if "dissipated_strain_diffusion" in lay.acc:
-            i = R.sd_idx
-            k = len(i)
-            Ssd = _rows_to(
-                sp.csr_matrix((np.ones(k), (np.arange(k), np.arange(k))), shape=(k, k)),
-                lay.acc["dissipated_strain_diffusion"][R.sd_slot],
-                n,
-            )
-            Pi = sp.csr_matrix((np.ones(k), (np.arange(k), i)), shape=(k, n))
-            prod("-sd_a", Ssd, Pi)
-            prod("-sd_y", Ssd, Pi @ P.ops.Adg)
+        if "dissipated_strain_diffusion" in lay.acc:  # −∫ (2σ^e z_ε + 2σ^e_11 z_d), z linear in y
+            Ssd = S(q.w, elem_q, "dissipated_strain_diffusion")
+            prod("-sd_e", Ssd, q.E)
+            prod("-sd_th", Ssd, q.T)
+            prod("-sd_z", Ssd, R.sd_Ez)
+            if Ed is not None:
+                prod("-sd_d", Ssd, Ed)
+                prod("-sd_zd", Ssd, R.sd_Edz)
 
         # ---- one coefficient vector d = [1, partials in key order, runtime copies]; every triplet is
         # coef·d[index], so J's values are two sparse mat-vecs Gy d, Gp d.
@@ -414,11 +411,15 @@ class JacobianPlan:
             c["-ag_d"] = -2 * ed * dK * thdot
             c["-ag_th"] = -s * d2K * thdot
             c["-ag_p"] = -s * dK
-        if "dissipated_strain_diffusion" in lay.acc:
-            i = R.sd_idx
-            cc = 2.0 * R.D_e * R.sd_K
-            c["-sd_a"] = -cc * (P.ops.Adg @ y)[i]
-            c["-sd_y"] = -cc * y[i]
+        if "dissipated_strain_diffusion" in lay.acc:  # `Residual.strain_diffusion_power`
+            ze = R.sd_Ez @ y
+            zd = R.sd_Edz @ y if R.sd_Edz is not None else 0.0
+            c["-sd_e"] = -2 * (s_e * ze + s_d * zd)
+            c["-sd_th"] = -2 * (s_th * ze + sd_th * zd)
+            c["-sd_z"] = -2 * sig
+            if q.Ed is not None:
+                c["-sd_d"] = -2 * (s_d * ze + sd_d * zd)
+                c["-sd_zd"] = -2 * sig_d
         return c
 
     def values(

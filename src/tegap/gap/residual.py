@@ -50,6 +50,19 @@ def point_fields(P: GapProblem, ps: PointSet, sc, y: np.ndarray) -> dict:
     return {"gd": gd, "th": th, "e": e, "ed": ed, "st": st, "g": g, "dg": dg}
 
 
+def _block_inverse(M: sp.csr_matrix, blocks: np.ndarray) -> sp.csr_matrix:
+    """M⁻¹ of a block-diagonal M (each row of `blocks` one block's indices; together all of them)."""
+    nb, m = blocks.shape
+    if np.unique(blocks).size != M.shape[0] or blocks.size != M.shape[0]:
+        raise AssertionError("the strain blocks do not cover the strain unknowns once")
+    r = np.repeat(blocks, m, axis=1).ravel()
+    c = np.tile(blocks, (1, m)).ravel()
+    dense = np.asarray(M[r, c]).reshape(nb, m, m)
+    if abs(abs(M).sum() - np.abs(dense).sum()) > 1e-12 * abs(M).sum():
+        raise AssertionError("the strain mass is not block-diagonal by element")
+    return sp.csr_matrix((np.linalg.inv(dense).ravel(), (r, c)), shape=M.shape)
+
+
 class Residual:
     """Callable residual for IDA (`res` filled in place), plus the wall diagnostics it computes."""
 
@@ -73,11 +86,8 @@ class Residual:
             owner = np.empty(P.dbasis.N, dtype=int)
             for i in range(P.dbasis.element_dofs.shape[0]):
                 owner[P.dbasis.element_dofs[i]] = np.arange(P.mesh.n_elements)
-            owner = np.concatenate([owner, owner[: len(lay.eps_d)]])
-            Kel = P.model.K * P.quad.per_element(P.sq.K) / P.mesh.h
-            self.sd_idx, self.sd_owner, self.sd_K = idx, owner, Kel[owner]
-            # the accumulator each term feeds: its element's, or the one of the gap
-            self.sd_slot = owner if lay.acc_per_element else np.zeros_like(owner)
+            self.sd_idx = idx
+            self._strain_diffusion_operators()
         self.q_dir = [P.dens.q0, P.dens.qL] if P.mobile else []
         # stacked operators: one mat-vec to the points, one back to the rows (docs: module docstring)
         q, qn = P.quad, P.nodal
@@ -205,7 +215,7 @@ class Residual:
             src = m.aging_source(e, ed, th, q.T @ ypm, sq.K)
             rate_of("aging_source", q.accumulate(src, pe))
         if "dissipated_strain_diffusion" in acc:
-            rate_of("dissipated_strain_diffusion", self.strain_diffusion_power(y))
+            rate_of("dissipated_strain_diffusion", self.strain_diffusion_power(y, st))
         if "dissipated_density" in acc:
             per = density.dissipation_per_element(P, mu2, ypm)
             rate_of("dissipated_density", per if pe else float(np.sum(per)))
@@ -218,19 +228,34 @@ class Residual:
         self.last["sigma_L"] = sigma_L
         return r, {"sigma_L": sigma_L, "power": power, "drive": drive, **fluxes}
 
-    def strain_diffusion_power(self, y: np.ndarray) -> np.ndarray:
-        """2D_e Σ_i K_i ε_i (a_DG ε)_i per accumulator (element, or the gap): the power of +D_e∂²ε
-        against σ^e (K per element)."""
-        ae = self.P.ops.Adg @ y
-        i = self.sd_idx
-        K = self.sd_K
-        if self.P.mobile:  # K per element from the current ρ₂
-            P = self.P
-            K = (P.model.K * P.quad.per_element(P.scales(P.quad, y).K) / P.mesh.h)[self.sd_owner]
-        contrib = 2.0 * self.D_e * K * y[i] * ae[i]
-        return np.bincount(
-            self.sd_slot, contrib, minlength=len(self.P.layout.acc["dissipated_strain_diffusion"])
-        )
+    def _strain_diffusion_operators(self) -> None:
+        """z = M_s⁻¹(D_e k̄ a_DG y) at the points, built once: M_s the strain block of M (DG:
+        element blocks, inverted one by one), D_e k̄ a_DG the strain rows of K (no other term there;
+        k̄ the modulus-weighted rows' element mean, else 1). See `strain_diffusion_power`."""
+        P, lay = self.P, self.P.layout
+        q, idx = P.quad, self.sd_idx
+        n, k = lay.n, len(idx)
+        rows = P.ops.K[idx].tocsr()
+        local = P.dbasis.element_dofs.T  # (elements, dofs per element) in DG numbering
+        blocks = [local] + ([local + len(lay.eps)] if len(lay.eps_d) else [])
+        Minv = _block_inverse(P.ops.M[idx][:, idx].tocsr(), np.concatenate(blocks))
+        Z = (sp.csr_matrix((np.ones(k), (idx, np.arange(k))), shape=(n, k)) @ Minv @ rows).tocsr()
+        self.sd_Ez = (q.E @ Z).tocsr()
+        self.sd_Edz = (q.Ed @ Z).tocsr() if q.Ed is not None else None
+
+    def strain_diffusion_power(self, y: np.ndarray, stress: dict) -> np.ndarray | float:
+        """The power of +D_e∂²ε against the elastic energy, per accumulator (element, or the gap).
+
+        The strain rows are M_s ε̇ = … − D_e k̄ a_DG ε, so the term's share of dE_el/dt = Σ_i
+        (∂E_el/∂ε_i) ε̇_i is −bᵀM_s⁻¹(D_e k̄ a_DG y), b_i = ∫ ∂w/∂ε ψ_i (∂w/∂ε = 2σ^e, ∂w/∂ε_d = 2σ^e_11,
+        MODEL.md §2.3): −∫ (2σ^e z_ε + 2σ^e_11 z_d) with z = M_s⁻¹(D_e k̄ a_DG y) at the points. With K
+        constant in an element, M_s⁻¹b = 2Kε and this is the linear form 2D_e K ε a_DG(ε); quartic and
+        aging elasticity need the general one (QA 10a: with 2Kε the budget was 3.8e-5 / −1.4e-5 off at
+        any mesh and tolerance)."""
+        f = 2.0 * stress["sig"] * (self.sd_Ez @ y)
+        if self.sd_Edz is not None:
+            f += 2.0 * stress["sig_d"] * (self.sd_Edz @ y)
+        return self.P.quad.accumulate(f, self.P.layout.acc_per_element)
 
     def __call__(self, t: float, y: np.ndarray, yp: np.ndarray, res: np.ndarray) -> None:
         r, _ = self.evaluate(t, y, yp)

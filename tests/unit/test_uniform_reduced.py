@@ -8,7 +8,14 @@ import pytest
 from tegap.config import case_from_dict
 from tegap.drive import DriveSignal
 from tegap.uniform.core import make_system
-from tegap.uniform.reduced import EpsFromStress, reduction
+from tegap.uniform.reduced import (
+    SWITCH,
+    EpsFromStress,
+    RateFromStress,
+    pick,
+    reduction,
+    stress_parts,
+)
 from tests.unit.fd import central_jacobian
 
 MATERIAL = {
@@ -66,3 +73,58 @@ def test_reduction_applies_to_stress_control_with_linear_stress_only():
     assert reduction(_system(MATERIAL, control="rate")) is None
     quartic = {**MATERIAL, "elasticity": {"law": "quartic", "K2": 2.0}}
     assert reduction(_system(quartic)) is None  # ε(σ^e) would be a cubic's root, singular at yield
+
+
+@pytest.mark.parametrize("variant", sorted(VARIANTS))
+def test_rate_reduction_jacobian_matches_central_differences(variant, rng):
+    """γ̇ from the constraint (`RateFromStress`): the chain-rule Jacobian against central differences,
+    and σ^e + ηγ̇ = Σ to round-off."""
+    system = _system({**MATERIAL, **VARIANTS[variant]})
+    red = RateFromStress(system)
+    lay = system.lay
+    for _ in range(3):
+        eps, eps_d = rng.uniform(-0.3, 0.3), rng.uniform(0.0, 0.3)
+        y = system.pack(eps, eps_d, rng.uniform(0.2, 2.0), rng.uniform(-1.0, 1.0))
+        t = rng.uniform(0.1, 0.9)
+        z = red.reduce(y)
+        assert len(z) == lay.n - 1
+        s = system.decode(t, red.expand(t, z))
+        assert s.eps == y[lay.e]  # ε is carried, γ̇ follows
+        assert system.sigma_e(s)[0] + system.eta * s.gamma_dot == pytest.approx(
+            float(system.drive.value(t)), rel=1e-13, abs=1e-15
+        )
+        J = red.jac(t, z)
+        fd = central_jacobian(red.rhs, t, z)
+        ns = lay.n_state - 1
+        scale = np.max(np.abs(fd[:ns, :ns])) + 1.0
+        assert np.max(np.abs(J[:ns, :ns] - fd[:ns, :ns])) < 1e-6 * scale, variant
+        assert np.allclose(J[ns:, :ns], fd[ns:, :ns], rtol=1e-4, atol=1e-5 * scale)
+
+
+def test_pick_eliminates_the_smaller_part_of_the_stress_and_leave_has_hysteresis():
+    """γ̇ is eliminated where the viscous stress dominates, ε where the elastic one does; each
+    reduction's root function crosses zero only once the other is better by SWITCH."""
+    system = _system(MATERIAL)  # K = 3, η = 0.2
+
+    def state(eps, gamma_dot, theta=1.0):
+        return system.pack(eps, 0.0, theta, gamma_dot)
+
+    for eps, gd in [(0.0, 1.0), (0.01, 1.0), (0.2, 0.01), (0.1, 1e-30), (0.1, 2.0)]:
+        y = state(eps, gd)
+        viscous, elastic = stress_parts(system, y)
+        assert viscous == pytest.approx(0.2 * gd) and elastic == pytest.approx(3.0 * eps)
+        chosen = pick(system, y)
+        assert isinstance(chosen, RateFromStress if viscous > 2 * elastic else EpsFromStress)
+    # r = |ηγ̇|/|σ^e| = 3: γ̇ eliminated, and neither root function has crossed yet
+    y = state(0.1, 4.5)
+    assert isinstance(pick(system, y), RateFromStress)
+    # r = 1 (Σ = 0: σ^e = −ηγ̇): ε eliminated (q carries no absolute tolerance)
+    assert isinstance(pick(system, state(0.1, -1.5)), EpsFromStress)
+    assert RateFromStress(system).leave(0.5, y) < 0 and EpsFromStress(system).leave(0.5, y) < 0
+    # beyond the hysteresis band on either side, exactly one has
+    hi, lo = (
+        state(0.01, 1.5 * SWITCH * 3.0 * 0.01 / 0.2),
+        state(0.1, 3.0 * 0.1 / (1.5 * SWITCH * 0.2)),
+    )
+    assert EpsFromStress(system).leave(0.5, hi) > 0 > RateFromStress(system).leave(0.5, hi)
+    assert RateFromStress(system).leave(0.5, lo) > 0 > EpsFromStress(system).leave(0.5, lo)

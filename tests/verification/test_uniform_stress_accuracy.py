@@ -25,13 +25,13 @@ from tegap.results import Recorder
 K, ETA, LAM, RM, SIGMA, TM0, T_END = 1.0, 0.1, 3.0, 2.0, 0.5, 0.1, 10.0
 
 
-def _raw(rtol: float, corot: bool) -> dict:
+def _raw(rtol: float, corot: bool, eta: float = ETA) -> dict:
     return {
         "name": "stress-accuracy",
         "solver": "uniform",
         "material": {
             "K": K,
-            "eta": ETA,
+            "eta": eta,
             "corotational": corot,
             "relaxation": {"law": "power", "n": 1.0, "lambda": LAM},
             "meso": {"r_m": RM},
@@ -43,11 +43,13 @@ def _raw(rtol: float, corot: bool) -> dict:
     }
 
 
-def _reference(times: np.ndarray, corot: bool) -> tuple[np.ndarray, np.ndarray]:
+def _reference(times: np.ndarray, corot: bool, eta: float = ETA, eps: bool = False):
+    """(γ̇, T_m) at `times` (and ε, if `eps`)."""
+
     def rhs(t, u):
         e, ed, th = u
         g = LAM * math.sqrt(max(th, 0.0))
-        gd = (SIGMA - K * e) / ETA
+        gd = (SIGMA - K * e) / eta
         if corot:
             de, ded = gd * (1 - 2 * ed) - g * e, 2 * gd * e - g * ed
         else:
@@ -63,7 +65,8 @@ def _reference(times: np.ndarray, corot: bool) -> tuple[np.ndarray, np.ndarray]:
         rtol=1e-13,
         atol=1e-15,
     )
-    return (SIGMA - K * sol.y[0]) / ETA, np.sqrt(sol.y[2])
+    out = (SIGMA - K * sol.y[0]) / eta, np.sqrt(sol.y[2])
+    return (*out, sol.y[0]) if eps else out
 
 
 @pytest.mark.parametrize("corot", [False, True])
@@ -107,3 +110,32 @@ def test_hybrid_rest_branch_keeps_the_creep_relation():
     ratio = gd[late] * (T0 + tm[late]) / (tm[late] ** 2 * eps[late])
     assert tm[-1] < 1e-80  # deep on the rest branch
     np.testing.assert_allclose(ratio, lam1 * (K / ETA) / (K / ETA - RM), rtol=1e-6)  # 12.5
+
+
+@pytest.mark.parametrize("corot", [False, True])
+def test_viscous_dominated_creep_keeps_the_strain_accurate(corot):
+    """η = 100: ηγ̇ is most of Σ (ηγ̇/σ^e ≈ 13 at t = 8), where ε = (Σ − ηγ̇)/K cancels: ε was 400× rtol
+    off at t = 2 (QA 9b). There γ̇ comes from the constraint instead (`tegap.uniform.reduced.pick`)."""
+    rtol, eta = 1e-8, 100.0
+    raw = _raw(rtol, corot, eta)
+    raw["time"]["t_end"] = 40.0
+    raw["output"] = {"times": {"every": 1.0}}
+    rec = Recorder()
+    fin = uniform.solve(case_from_dict(raw), rec)
+    t = rec.column("t")
+    gd_ref, tm_ref, eps_ref = _reference(t, corot, eta, eps=True)
+    late = t > 0
+    err = {
+        "eps": np.abs(rec.column("eps_e") - eps_ref)[late] / np.abs(eps_ref[late]),
+        "gd": np.abs(rec.column("gamma_dot") - gd_ref) / np.abs(gd_ref),
+        "tm": np.abs(rec.column("T_m") - tm_ref) / tm_ref,
+    }
+    print({k: f"{v.max() / rtol:.1f} rtol" for k, v in err.items()})
+    ratio = eta * rec.column("gamma_dot")[late] / rec.column("sigma_e")[late]
+    assert ratio.min() > 2  # viscous-dominated throughout (35 at t = 3, 2.8 at t = 40)
+    # measured: ε 1.1 / 0.9 rtol (962 / 639 before), γ̇ 0.1 (36 / 24)
+    assert err["eps"].max() < 10 * rtol and err["gd"].max() < 10 * rtol
+    # T_m: 44 / 131 rtol at t ≈ 5 (22 / 13 before), gone by t = 15; T_m is controlled through ln θ,
+    # whose CVODE weight rtol·|ln θ| is 11 rtol here (θ ≈ 2e-5), and γ̇ no longer pins it
+    assert err["tm"].max() < 300 * rtol and err["tm"][t > 15].max() < 5 * rtol
+    assert fin.extra["stress_constraint_drift"] < 1e-14

@@ -107,14 +107,37 @@ def integrate_leg(
 
     `event(t, y)`: a scalar whose downward zero crossing ends the run (static yield); the leg then
     returns at the event time with `event = {"t": ...}` and the outputs reached before it.
+
+    Under stress control with σ^e linear in ε the leg runs in segments, each on one reduction of
+    `tegap.uniform.reduced` (ε or γ̇ from the constraint, whichever the stress's split favours); a
+    segment ends where its reduction's `leave` crosses zero and the next starts there on the other.
     """
-    rtol, atol = time.rtol, time.atol
-    max_steps, max_step, max_order = time.max_steps, time.max_step, time.max_order
     t0, t1 = float(times[0]), float(times[-1])
     if t1 <= t0:
         return LegResult(np.array(y0, dtype=float), t0)
+    pending = [float(t) for t in times[1:]]
+    y, t = np.array(y0, dtype=float), t0
+    while True:
+        red = reduction(system, y)
+        seg = _segment(system, red, y, t, t1, pending, time, stats, on_output, event)
+        if seg.event is not None or seg.switched is False:
+            return seg.result
+        y, t = seg.result.y_end, seg.result.t_end
+        log.debug("t = %.6g: %s now from the stress constraint", t, reduction(system, y).eliminated)
 
-    red = reduction(system)  # stress control, σ^e linear in ε: ε from the constraint
+
+@dataclass
+class _Segment:
+    result: LegResult
+    switched: bool
+    event: dict | None = None
+
+
+def _segment(system, red, y0, t0, t1, pending, time, stats, on_output, event) -> _Segment:
+    """One CVODE run from t0 towards t1 on `red` (None: the full system); `pending` output times are
+    consumed as they are reached. Ends at t1, at the user's event, or where `red.leave` crosses zero."""
+    rtol, atol = time.rtol, time.atol
+    max_steps, max_step, max_order = time.max_steps, time.max_step, time.max_order
     if red is None:
         model, atols, full, z0 = system, atol_vector(system, atol, time.atol_theta), _same, y0
     else:
@@ -137,18 +160,23 @@ def integrate_leg(
         max_step=max_step or 0.0,
         max_order=max_order or 5,
     )
+    roots = []  # (function of the full state, direction); index 0 is the user's event if any
     if event is not None:
+        roots.append((event, -1))
+    if red is not None:
+        roots.append((red.leave, 1))
+    if roots:
 
         def eventsfn(t, y, ev):
-            ev[0] = event(t, full(t, y))
+            yf = full(t, y)
+            for i, (g, _) in enumerate(roots):
+                ev[i] = g(t, yf)
 
-        eventsfn.terminal = [True]
-        eventsfn.direction = [-1]
-        options.update(eventsfn=eventsfn, num_events=1)
+        eventsfn.terminal = [True] * len(roots)
+        eventsfn.direction = [d for _, d in roots]
+        options.update(eventsfn=eventsfn, num_events=len(roots))
     solver = CVODE(rhs, **options)
     solver.init_step(t0, np.array(z0, dtype=float))
-    pending = [float(t) for t in times[1:]]
-    k = 0
     res = None
     t_prev = t0
     since_output = 0
@@ -178,28 +206,32 @@ def integrate_leg(
         check_state(system, t_now, y_now, atol if time.atol_theta is None else time.atol_theta)
         if interrupt.requested():  # no checkpoint on the ODE core: stop at this step, outputs kept
             raise interrupt.Interrupted(t=t_now)
-        while k < len(pending) and pending[k] <= t_now * (1 + 1e-15) + 1e-300:
-            tk = pending[k]
+        while pending and pending[0] <= t_now * (1 + 1e-15) + 1e-300:
+            tk = pending.pop(0)
             if math.isclose(tk, t_now, rel_tol=1e-14, abs_tol=1e-300):
                 yk = y_now
             else:
                 yk = full(tk, np.array(solver.step(tk).y, dtype=float))
             on_output(tk, yk)
-            k += 1
             since_output = 0
-        if res.status == 2:  # event
+        if res.status == 2:  # a root: the user's event, or this reduction's end
             stats.rhs_evals += int(res.nfev)
             stats.jac_evals += int(res.njev)
-            return LegResult(y_now, t_now, event={"t": t_now})
+            found = np.atleast_2d(res.i_events)[-1]  # the latest root (a terminal one stops)
+            if event is not None and found[0] != 0:
+                result = LegResult(y_now, t_now, event={"t": t_now})
+                return _Segment(result, switched=False, event=result.event)
+            if t_now < t1:
+                return _Segment(LegResult(y_now, t_now), switched=True)
+            break
         if t_now >= t1 or res.status == 1:
             break
     stats.rhs_evals += int(res.nfev)
     stats.jac_evals += int(res.njev)
     y_end = full(float(res.t), np.array(res.y, dtype=float))
-    while k < len(pending):  # tstop reached within round-off of the last output time
-        on_output(pending[k], y_end)
-        k += 1
-    return LegResult(y_end, float(res.t))
+    while pending:  # tstop reached within round-off of the last output time
+        on_output(pending.pop(0), y_end)
+    return _Segment(LegResult(y_end, float(res.t)), switched=False)
 
 
 def _same(t: float, y: np.ndarray) -> np.ndarray:

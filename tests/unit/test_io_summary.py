@@ -60,3 +60,14 @@ def test_finite_summary_has_no_note(tmp_path):
     p = tmp_path / "s.json"
     write_summary(p, {"a": 1.0})
     assert read_summary(p) == {"a": 1.0}
+
+
+def test_a_run_that_failed_before_its_first_frame_still_has_energy_residual():
+    """INTERFACE.md promises energy.residual: null when no budget exists yet (QA 10a: a failed
+    consistent initial state wrote "energy": {})."""
+    s = make_summary(case="c", solver="gap", status="failed", t_end=1.0, reason="no start")
+    assert s["energy"] == {"residual": None}
+    s = make_summary(
+        case="c", solver="gap", status="ok", t_end=1.0, energy={"residual": 2e-9, "t": 1}
+    )
+    assert s["energy"] == {"residual": 2e-9, "t": 1}

@@ -102,7 +102,7 @@ def make_summary(
         "t_end": t_end,
         "final": dict(final or {}),
         "analysis": dict(analysis or {}),
-        "energy": dict(energy or {}),
+        "energy": {"residual": None, **dict(energy or {})},  # null: failed before a frame
         "stats": {
             "steps": None,
             "rhs_evals": None,

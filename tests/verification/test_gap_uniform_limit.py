@@ -266,3 +266,28 @@ def test_static_yield_case_on_the_gap_at_its_own_tolerance():
     for key in ("sigma", "sigma_e", "eps_e", "gamma_dot"):
         assert sg[key] == pytest.approx(su[key], rel=1e-6), key
     assert fg.stats["steps"] < 20_000
+
+
+def test_start_up_jump_without_inertia_starts_at_a_tight_tolerance():
+    """ρ = 0, V jumps 0 → 6 at t = 0 (a protocol without initial_value), P2, atol 1e-13: the
+    algebraic v was guessed from the pre-jump profile (0 inside, 6 at the wall) and IDACalcIC failed
+    (QA 10a); the guess is now the post-jump Couette profile, and the run equals the atol 1e-12 one."""
+    raw = {
+        "name": "startup-jump",
+        "material": {
+            "K": 2.0,
+            "eta": 0.035,
+            "relaxation": {"law": "constant", "tau": 0.5},
+            "meso": {"r_m": 3.0},
+        },
+        "gap": {"L": 5.0, "elements": 75, "order": 2},
+        "drive": {"control": "rate", "protocol": [{"until": 1.0, "value": 6.0}]},
+        "time": {"t_end": 1.0, "rtol": 1e-7, "atol": 1e-13},
+        "output": {"times": {"count": 4}, "plots": False, "vtu": False},
+    }
+    tight, loose = Recorder(), Recorder()
+    gap.solve(case_from_dict(raw), tight)
+    raw["time"]["atol"] = 1e-12
+    gap.solve(case_from_dict(raw), loose)
+    assert tight.column("t")[-1] == pytest.approx(1.0)
+    np.testing.assert_allclose(tight.column("wall_stress"), loose.column("wall_stress"), rtol=1e-6)

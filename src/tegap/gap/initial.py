@@ -151,6 +151,14 @@ def initial_state(P: GapProblem) -> np.ndarray:
         else:
             sig_e = float(np.mean(m.stress(e, ed, 0.0, 1.0)["sig"])) if len(e) else 0.0
             gdi = (before - sig_e) / m.eta if m.eta > 0 else 0.0
+    if P.rho == 0.0 and before != V0:
+        # v is algebraic: y(0) only guesses IDA's consistent values, which follow the drive after
+        # t = 0 at once. A jump guessed from the pre-jump profile (v = 0 inside, V at the wall) left
+        # one element with all of the shear, and IDACalcIC failed at atol 1e-13 (QA 10a, P2)
+        if P.control == "rate":
+            gdi = V0 / (2 * L)
+        elif m.eta > 0:
+            gdi += (V0 - before) / m.eta
     v = 2.0 * gdi * yc
 
     pert = ini.perturbation

@@ -7,6 +7,7 @@ from __future__ import annotations
 import copy
 import json
 
+import numpy as np
 import pytest
 
 from .test_cli import _case, _tegap
@@ -459,3 +460,40 @@ def test_the_frame_at_t_end_completes_a_run_even_after_an_interrupt():
             p.frame(SimpleNamespace(t=1.0))
     finally:
         interrupt.clear()
+
+
+def test_corotational_solid_at_theta_zero_is_noted_on_the_gap_and_softens_as_sin_2gamma():
+    """With T_m ≡ 0 (Eq. (41)'s fixed point) and 1/τ ∝ T_m the material is a co-rotational elastic
+    solid: ε' = γ̇(1 − 2ε_d), ε_d' = 2γ̇ε give ε = ½ sin 2γ, σ = (K/2) sin 2γ, softening past γ = π/4.
+    On the gap that localizes on the mesh and the run failed after 82 s at IDA's step limit with a
+    message about θ round-off (QA 10a): `check` now says so, for the gap only."""
+    from tegap import uniform
+    from tegap.config import case_from_dict
+    from tegap.config.solver_rules import case_notes
+    from tegap.results import Recorder
+
+    raw = {
+        "name": "corot-solid",
+        "solver": "uniform",
+        "material": {
+            "K": 2.0,
+            "eta": 0.0,
+            "corotational": True,
+            "relaxation": {"law": "power", "n": 1.0, "lambda": 1.5},
+            "meso": {"r_m": 0.25, "T1": 0.2},
+        },
+        "drive": {"control": "rate", "value": 1.0},
+        "initial": {"T_m": 0.0},
+        "time": {"t_end": 1.5, "rtol": 1e-10, "atol": 1e-14},
+        "output": {"times": {"count": 6}},
+    }
+    rec = Recorder()
+    uniform.solve(case_from_dict(raw), rec)
+    t = rec.column("t")
+    np.testing.assert_allclose(rec.column("sigma"), np.sin(2 * t), rtol=1e-8, atol=1e-12)
+    assert not any("co-rotational elastic solid" in n for n in case_notes(case_from_dict(raw)))
+    gap_raw = raw | {"solver": "gap", "gap": {"L": 1.0, "elements": 8}}
+    gap_raw["material"] = raw["material"] | {"eta": 0.02}
+    assert any("softens past γ = π/4" in n for n in case_notes(case_from_dict(gap_raw)))
+    gap_raw["material"]["relaxation"] = {"law": "constant", "tau": 1.0}  # relaxes at T_m = 0
+    assert not any("co-rotational elastic solid" in n for n in case_notes(case_from_dict(gap_raw)))

@@ -61,6 +61,14 @@ def case_notes(case: s.Case) -> list[str]:
             "makes unstable (θ grows at r_m f²γ̇²/T₁²): θ stays 0 only as long as nothing perturbs "
             "it, and a perturbation below round-off would fluidize the material"
         )
+        if m.corotational and m.relaxation.law != "constant" and not runs_on_ode_core(case):
+            # QA 10a: 82 s, then IDA's step limit, with a message about θ's round-off
+            notes.append(
+                "with T_m ≡ 0 the relaxation rate 1/τ(T_m) is 0: a co-rotational elastic solid, "
+                "σ = (K/2)·sin 2γ, which softens past γ = π/4; on the gap that softening has no "
+                "length scale and localizes on the mesh, so expect a slow failure (IDA's step "
+                "limit) soon after σ's peak; give T_m > 0 to let the material flow"
+            )
     notes += _tolerance_notes(case)
     return notes
 

@@ -45,18 +45,24 @@ def _system(material: dict, control: str = "stress"):
     return make_system(case, DriveSignal.from_config(case.drive))
 
 
+@pytest.mark.parametrize("kind", [EpsFromStress, RateFromStress])
 @pytest.mark.parametrize("variant", sorted(VARIANTS))
-def test_reduced_jacobian_matches_central_differences(variant, rng):
+def test_reduced_jacobian_matches_central_differences(variant, kind, rng):
+    """ε (`EpsFromStress`) or γ̇ (`RateFromStress`) from the constraint: σ^e + ηγ̇ = Σ to round-off,
+    the other unknowns as given, and the chain-rule Jacobian against central differences."""
     system = _system({**MATERIAL, **VARIANTS[variant]})
-    red = reduction(system)
-    assert isinstance(red, EpsFromStress)
+    red = kind(system)
     lay = system.lay
     for _ in range(3):
-        y = system.pack(0.0, rng.uniform(0.0, 0.3), rng.uniform(0.2, 2.0), rng.uniform(-1.0, 1.0))
+        eps, eps_d = rng.uniform(-0.3, 0.3), rng.uniform(0.0, 0.3)
+        y = system.pack(eps, eps_d, rng.uniform(0.2, 2.0), rng.uniform(-1.0, 1.0))
         t = rng.uniform(0.1, 0.9)
         z = red.reduce(y)
-        # ε from the constraint: σ^e(ε) + ηγ̇ = Σ(t) to round-off
-        s = system.decode(t, red.expand(t, z))
+        assert len(z) == lay.n - 1
+        full = red.expand(t, z)
+        kept = np.arange(lay.n) != red.dropped
+        assert np.array_equal(full[kept], y[kept])
+        s = system.decode(t, full)
         assert system.sigma_e(s)[0] + system.eta * s.gamma_dot == pytest.approx(
             float(system.drive.value(t)), rel=1e-13, abs=1e-15
         )
@@ -69,36 +75,10 @@ def test_reduced_jacobian_matches_central_differences(variant, rng):
 
 
 def test_reduction_applies_to_stress_control_with_linear_stress_only():
-    assert reduction(_system(MATERIAL)) is not None
+    assert isinstance(reduction(_system(MATERIAL)), EpsFromStress)
     assert reduction(_system(MATERIAL, control="rate")) is None
     quartic = {**MATERIAL, "elasticity": {"law": "quartic", "K2": 2.0}}
     assert reduction(_system(quartic)) is None  # ε(σ^e) would be a cubic's root, singular at yield
-
-
-@pytest.mark.parametrize("variant", sorted(VARIANTS))
-def test_rate_reduction_jacobian_matches_central_differences(variant, rng):
-    """γ̇ from the constraint (`RateFromStress`): the chain-rule Jacobian against central differences,
-    and σ^e + ηγ̇ = Σ to round-off."""
-    system = _system({**MATERIAL, **VARIANTS[variant]})
-    red = RateFromStress(system)
-    lay = system.lay
-    for _ in range(3):
-        eps, eps_d = rng.uniform(-0.3, 0.3), rng.uniform(0.0, 0.3)
-        y = system.pack(eps, eps_d, rng.uniform(0.2, 2.0), rng.uniform(-1.0, 1.0))
-        t = rng.uniform(0.1, 0.9)
-        z = red.reduce(y)
-        assert len(z) == lay.n - 1
-        s = system.decode(t, red.expand(t, z))
-        assert s.eps == y[lay.e]  # ε is carried, γ̇ follows
-        assert system.sigma_e(s)[0] + system.eta * s.gamma_dot == pytest.approx(
-            float(system.drive.value(t)), rel=1e-13, abs=1e-15
-        )
-        J = red.jac(t, z)
-        fd = central_jacobian(red.rhs, t, z)
-        ns = lay.n_state - 1
-        scale = np.max(np.abs(fd[:ns, :ns])) + 1.0
-        assert np.max(np.abs(J[:ns, :ns] - fd[:ns, :ns])) < 1e-6 * scale, variant
-        assert np.allclose(J[ns:, :ns], fd[ns:, :ns], rtol=1e-4, atol=1e-5 * scale)
 
 
 def test_pick_eliminates_the_smaller_part_of_the_stress_and_leave_has_hysteresis():

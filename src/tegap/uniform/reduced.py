@@ -42,18 +42,56 @@ def applies(system: UniformSystem) -> bool:
 SWITCH = 4.0  # hysteresis of the choice between the two reductions (module docstring)
 
 
-class EpsFromStress:
-    """The reduced system z = y without ε, for `integrate_leg`."""
+class _FromConstraint:
+    """A reduced system z = y without the unknown `dropped`, which `value(t, y)` takes from σ^e + ηγ̇
+    = Σ(t); the `UniformSystem` right-hand side and Jacobian through `expand` and the chain rule."""
+
+    eliminated = ""  # the field's name (logs)
+
+    def __init__(self, system: UniformSystem, dropped: int) -> None:
+        self.system = system
+        self.dropped = dropped
+        self.keep = np.array([i for i in range(system.lay.n) if i != dropped])
+        self.n = len(self.keep)
+
+    def value(self, t: float, y: np.ndarray) -> float:
+        raise NotImplementedError
+
+    def gradient(self, y: np.ndarray) -> np.ndarray:
+        """∂value/∂y over the full layout (the dropped entry ignored)."""
+        raise NotImplementedError
+
+    def expand(self, t: float, z: np.ndarray) -> np.ndarray:
+        """The full `UniformSystem` state with the dropped unknown from the constraint."""
+        y = np.empty(self.system.lay.n)
+        y[self.keep] = z
+        y[self.dropped] = 0.0
+        y[self.dropped] = self.value(t, y)
+        return y
+
+    def reduce(self, y: np.ndarray) -> np.ndarray:
+        return np.array(y, dtype=float)[self.keep]
+
+    def rhs(self, t: float, z: np.ndarray) -> np.ndarray:
+        return self.system.rhs(t, self.expand(t, z))[self.keep]
+
+    def jac(self, t: float, z: np.ndarray) -> np.ndarray:
+        """∂F/∂z = ∂F/∂z|_dropped + ∂F/∂dropped ⊗ ∂dropped/∂z."""
+        y = self.expand(t, z)
+        J = self.system.jac(t, y)
+        full = J + np.outer(J[:, self.dropped], self.gradient(y))
+        return full[np.ix_(self.keep, self.keep)]
+
+
+class EpsFromStress(_FromConstraint):
+    """ε = (Σ(t) − ηγ̇)/K(θ), γ̇ = q·T_m: for the elastic-dominated side."""
 
     eliminated = "eps_e"
 
     def __init__(self, system: UniformSystem) -> None:
-        self.system = system
-        self.e = system.lay.e
-        self.keep = np.array([i for i in range(system.lay.n) if i != self.e])
-        self.n = len(self.keep)
+        super().__init__(system, system.lay.e)
+        self.e = self.dropped
 
-    # ------------------------------------------------------------------ maps
     def _modulus(self, y: np.ndarray) -> tuple[float, float]:
         """(K, dK/dθ) as σ^e per unit ε and its θ-derivative, at the state's ε_d and θ."""
         sy = self.system
@@ -61,42 +99,21 @@ class EpsFromStress:
         st = sy.mm.stress(1.0, ed, sy.theta_of(y))
         return float(st["sig"]), float(st["s_th"])
 
-    def eps(self, t: float, y: np.ndarray) -> float:
-        """ε = (Σ(t) − ηγ̇)/K(θ), γ̇ = q·T_m."""
+    def value(self, t: float, y: np.ndarray) -> float:
         sy = self.system
         gd = float(y[sy.lay.gd]) * sy.sqrt_theta_of(y)
         return (float(sy.drive.value(t)) - sy.eta * gd) / self._modulus(y)[0]
 
-    def expand(self, t: float, z: np.ndarray) -> np.ndarray:
-        """The full `UniformSystem` state with ε from the constraint."""
-        y = np.empty(self.system.lay.n)
-        y[self.keep] = z
-        y[self.e] = 0.0
-        y[self.e] = self.eps(t, y)
-        return y
-
-    def reduce(self, y: np.ndarray) -> np.ndarray:
-        return np.array(y, dtype=float)[self.keep]
-
-    # ------------------------------------------------------------------ F and J
-    def rhs(self, t: float, z: np.ndarray) -> np.ndarray:
-        return self.system.rhs(t, self.expand(t, z))[self.keep]
-
-    def jac(self, t: float, z: np.ndarray) -> np.ndarray:
-        """∂F/∂z = ∂F/∂z|_ε + ∂F/∂ε ⊗ ∂ε/∂z, with (θ = e^u, γ̇ = q e^{u/2})
-        ∂ε/∂q = −ηT_m/K and ∂ε/∂u = −(ηγ̇/2 + ε θ dK/dθ)/K."""
+    def gradient(self, y: np.ndarray) -> np.ndarray:
+        """(θ = e^u, γ̇ = q e^{u/2}) ∂ε/∂q = −ηT_m/K and ∂ε/∂u = −(ηγ̇/2 + ε θ dK/dθ)/K."""
         sy, lay = self.system, self.system.lay
-        y = self.expand(t, z)
-        J = sy.jac(t, y)
         K, dK = self._modulus(y)
         tm = sy.sqrt_theta_of(y)
-        theta = sy.theta_of(y)
         gd = float(y[lay.gd]) * tm
         deps = np.zeros(lay.n)
         deps[lay.gd] = -sy.eta * tm / K
-        deps[lay.th] = -(0.5 * sy.eta * gd + float(y[self.e]) * theta * dK) / K
-        full = J + np.outer(J[:, self.e], deps)
-        return full[np.ix_(self.keep, self.keep)]
+        deps[lay.th] = -(0.5 * sy.eta * gd + float(y[self.e]) * sy.theta_of(y) * dK) / K
+        return deps
 
     def leave(self, t: float, y: np.ndarray) -> float:
         """Root function (upward crossing ends the segment): |ηγ̇| − SWITCH·|σ^e|."""
@@ -104,51 +121,30 @@ class EpsFromStress:
         return viscous - SWITCH * elastic
 
 
-class RateFromStress:
-    """The reduced system z = y without q = γ̇/T_m: γ̇ = (Σ(t) − σ^e(ε, ε_d, θ))/η (Eq. (1)), ε carried.
-
-    For the viscous-dominated side (module docstring); the same `UniformSystem` right-hand side and
-    Jacobian through `expand` and the chain rule."""
+class RateFromStress(_FromConstraint):
+    """q = γ̇/T_m with γ̇ = (Σ(t) − σ^e(ε, ε_d, θ))/η (Eq. (1)), ε carried: for the viscous-dominated
+    side (module docstring)."""
 
     eliminated = "gamma_dot"
 
     def __init__(self, system: UniformSystem) -> None:
-        self.system = system
-        self.q = system.lay.gd
-        self.keep = np.array([i for i in range(system.lay.n) if i != self.q])
-        self.n = len(self.keep)
+        super().__init__(system, system.lay.gd)
+        self.q = self.dropped
 
     def _stress(self, y: np.ndarray) -> dict:
         sy = self.system
         ed = float(y[sy.lay.d]) if sy.lay.corot else 0.0
         return sy.mm.stress(float(y[sy.lay.e]), ed, sy.theta_of(y))
 
-    def rate(self, t: float, y: np.ndarray) -> float:
-        """q = γ̇/T_m with γ̇ = (Σ(t) − σ^e)/η."""
+    def value(self, t: float, y: np.ndarray) -> float:
         sy = self.system
         sig_e = float(self._stress(y)["sig"])
         return (float(sy.drive.value(t)) - sig_e) / (sy.eta * sy.sqrt_theta_of(y))
 
-    def expand(self, t: float, z: np.ndarray) -> np.ndarray:
-        """The full `UniformSystem` state with q from the constraint."""
-        y = np.empty(self.system.lay.n)
-        y[self.keep] = z
-        y[self.q] = 0.0
-        y[self.q] = self.rate(t, y)
-        return y
-
-    def reduce(self, y: np.ndarray) -> np.ndarray:
-        return np.array(y, dtype=float)[self.keep]
-
-    def rhs(self, t: float, z: np.ndarray) -> np.ndarray:
-        return self.system.rhs(t, self.expand(t, z))[self.keep]
-
-    def jac(self, t: float, z: np.ndarray) -> np.ndarray:
-        """∂F/∂z = ∂F/∂z|_q + ∂F/∂q ⊗ ∂q/∂z, with (θ = e^u, T_m = e^{u/2})
-        ∂q/∂ε = −∂σ^e/∂ε /(ηT_m), ∂q/∂ε_d = −∂σ^e/∂ε_d /(ηT_m), ∂q/∂u = −θ ∂σ^e/∂θ /(ηT_m) − ½q."""
+    def gradient(self, y: np.ndarray) -> np.ndarray:
+        """(θ = e^u, T_m = e^{u/2}) ∂q/∂ε = −∂σ^e/∂ε /(ηT_m), ∂q/∂ε_d = −∂σ^e/∂ε_d /(ηT_m),
+        ∂q/∂u = −θ ∂σ^e/∂θ /(ηT_m) − ½q."""
         sy, lay = self.system, self.system.lay
-        y = self.expand(t, z)
-        J = sy.jac(t, y)
         st = self._stress(y)
         eta_tm = sy.eta * sy.sqrt_theta_of(y)
         dq = np.zeros(lay.n)
@@ -156,8 +152,7 @@ class RateFromStress:
         if lay.corot:
             dq[lay.d] = -float(st["s_d"]) / eta_tm
         dq[lay.th] = -sy.theta_of(y) * float(st["s_th"]) / eta_tm - 0.5 * float(y[self.q])
-        full = J + np.outer(J[:, self.q], dq)
-        return full[np.ix_(self.keep, self.keep)]
+        return dq
 
     def leave(self, t: float, y: np.ndarray) -> float:
         """Root function (upward crossing ends the segment): |σ^e| − SWITCH·|ηγ̇|."""

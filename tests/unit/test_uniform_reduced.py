@@ -108,3 +108,35 @@ def test_pick_eliminates_the_smaller_part_of_the_stress_and_leave_has_hysteresis
     )
     assert EpsFromStress(system).leave(0.5, hi) > 0 > RateFromStress(system).leave(0.5, hi)
     assert RateFromStress(system).leave(0.5, lo) > 0 > EpsFromStress(system).leave(0.5, lo)
+
+
+def test_the_step_guard_counts_across_segments():
+    """An oscillating stress switches reductions ~4 times per period (40 segments over 10 periods
+    here, ~110 steps each, 4412 in all): `time.max_steps` bounds the steps between outputs over all
+    segments, not per segment."""
+    from tegap import uniform
+    from tegap.errors import RunFailure
+    from tegap.results import Recorder
+
+    raw = {
+        "name": "osc-segments",
+        "solver": "uniform",
+        "material": {
+            "K": 1.0,
+            "eta": 0.1,
+            "relaxation": {"law": "power", "n": 1.0, "lambda": 3.0},
+            "meso": {"r_m": 2.0},
+        },
+        "drive": {
+            "control": "stress",
+            "oscillation": {"amplitude": 0.6, "mean": 0.1, "omega": 3.0, "periods": 10},
+        },
+        "initial": {"eps_e": 0.0, "T_m": 0.1},
+        "time": {"rtol": 1e-8, "atol": 1e-14, "max_steps": 600},
+        "output": {"times": {"count": 2}},
+    }
+    with pytest.raises(RunFailure) as err:
+        uniform.solve(case_from_dict(raw), Recorder())
+    assert err.value.kind == "too_many_steps"
+    raw["output"] = {"times": {"count": 200}}  # ≤ 335 steps between outputs (the start): runs
+    uniform.solve(case_from_dict(raw), Recorder())

@@ -117,9 +117,10 @@ def integrate_leg(
         return LegResult(np.array(y0, dtype=float), t0)
     pending = [float(t) for t in times[1:]]
     y, t = np.array(y0, dtype=float), t0
+    since_output = [0]  # steps since the last output, across segments (the max_steps guard)
     while True:
         red = reduction(system, y)
-        seg = _segment(system, red, y, t, t1, pending, time, stats, on_output, event)
+        seg = _segment(system, red, y, t, t1, pending, time, stats, on_output, event, since_output)
         if seg.event is not None or seg.switched is False:
             return seg.result
         y, t = seg.result.y_end, seg.result.t_end
@@ -133,7 +134,9 @@ class _Segment:
     event: dict | None = None
 
 
-def _segment(system, red, y0, t0, t1, pending, time, stats, on_output, event) -> _Segment:
+def _segment(
+    system, red, y0, t0, t1, pending, time, stats, on_output, event, since_output
+) -> _Segment:
     """One CVODE run from t0 towards t1 on `red` (None: the full system); `pending` output times are
     consumed as they are reached. Ends at t1, at the user's event, or where `red.leave` crosses zero."""
     rtol, atol = time.rtol, time.atol
@@ -179,7 +182,6 @@ def _segment(system, red, y0, t0, t1, pending, time, stats, on_output, event) ->
     solver.init_step(t0, np.array(z0, dtype=float))
     res = None
     t_prev = t0
-    since_output = 0
     while True:
         try:
             res = solver.step(t1, method="onestep", tstop=t1)
@@ -194,8 +196,8 @@ def _segment(system, red, y0, t0, t1, pending, time, stats, on_output, event) ->
             continue
         t_prev = t_now
         stats.steps += 1
-        since_output += 1
-        if since_output > max_steps:
+        since_output[0] += 1
+        if since_output[0] > max_steps:
             raise RunFailure(
                 f"more than time.max_steps = {max_steps} steps before the next output time "
                 "(a stalling or too stiff run; raise time.max_steps or loosen rtol)",
@@ -213,7 +215,7 @@ def _segment(system, red, y0, t0, t1, pending, time, stats, on_output, event) ->
             else:
                 yk = full(tk, np.array(solver.step(tk).y, dtype=float))
             on_output(tk, yk)
-            since_output = 0
+            since_output[0] = 0
         if res.status == 2:  # a root: the user's event, or this reduction's end
             stats.rhs_evals += int(res.nfev)
             stats.jac_evals += int(res.njev)

@@ -330,7 +330,9 @@ def run_sweep(
 ) -> SweepResult:
     """Run every point (skipping finished ones with `resume`), write `sweep.csv` as points finish and
     the sweep figures at the end."""
-    out = Path(out_dir)
+    # absolute: a worker of a Dask cluster has its own working directory (a relative out_dir put the
+    # point folders under the worker's cwd, not next to sweep.csv)
+    out = Path(out_dir).resolve()
     rows: dict[int, dict] = {}
     todo = []
     for pt in points:

@@ -136,3 +136,36 @@ def test_param_with_an_empty_value_is_refused(text):
     with pytest.raises(CaseError, match="empty value"):
         parse_param(text)
     assert parse_param("drive.value=1, 2") == ("drive.value", (1, 2))
+
+
+def test_points_land_in_the_out_dir_whatever_the_workers_working_directory(tmp_path, monkeypatch):
+    """A Dask worker started elsewhere (`dask worker tcp://…` run from another directory) wrote the
+    point folders under its own cwd when the out dir was relative; sweep.csv stayed where the user
+    asked. Emulated: every point runs with the working directory changed."""
+    import concurrent.futures as cf
+
+    from tegap import sweep
+
+    monkeypatch.chdir(tmp_path)
+    elsewhere = tmp_path / "worker-cwd"
+    elsewhere.mkdir()
+
+    def executor(workers, scheduler, quiet=False):
+        def submit(fn, *args):
+            fut: cf.Future = cf.Future()
+            here = os.getcwd()
+            os.chdir(elsewhere)
+            try:
+                fut.set_result(fn(*args))
+            finally:
+                os.chdir(here)
+            return fut
+
+        return submit, lambda: None, "processes"
+
+    monkeypatch.setattr(sweep, "_executor", executor)
+    res = run_sweep(_points()[:2], "out", workers=2, quiet=True, plots=False)
+    assert res.all_ok
+    for k in range(2):
+        assert (tmp_path / "out" / f"point_{k:03d}" / "summary.json").exists()
+    assert not (elsewhere / "out").exists()

@@ -31,6 +31,8 @@ VARIANTS = {
         "relaxation": {"law": "herschel_bulkley", "lambda1": 2.0, "T0": 0.5, "n": 0.5},
     },
     "aging": {"elasticity": {"law": "aging", "Delta": 0.7, "alpha": 1.2, "T1": 0.8}},
+    # K₂ = 0.5: the branch peak σ^e ≈ 2.8 exceeds every Σ − ηγ̇ the random states reach (≤ 2.2)
+    "corot-quartic": {"corotational": True, "elasticity": {"law": "quartic", "K2": 0.5}},
 }
 
 
@@ -74,11 +76,25 @@ def test_reduced_jacobian_matches_central_differences(variant, kind, rng):
         assert np.allclose(J[ns:, :ns], fd[ns:, :ns], rtol=1e-4, atol=1e-5 * scale)
 
 
-def test_reduction_applies_to_stress_control_with_linear_stress_only():
+def test_reduction_applies_to_stress_control_and_quartic_leaves_it_near_its_peak():
+    """Stress control only; quartic ε is the inner-branch root of the cubic (Eq. (19)), and within
+    ∂σ^e/∂ε < ½(K₁ − K₂ε_d²) of the branch's peak (static yield) `pick` gives the full system."""
     assert isinstance(reduction(_system(MATERIAL)), EpsFromStress)
     assert reduction(_system(MATERIAL, control="rate")) is None
-    quartic = {**MATERIAL, "elasticity": {"law": "quartic", "K2": 2.0}}
-    assert reduction(_system(quartic)) is None  # ε(σ^e) would be a cubic's root, singular at yield
+    system = _system({**MATERIAL, "elasticity": {"law": "quartic", "K2": 2.0}})  # K₁ = 3
+    peak = np.sqrt(3.0 / (3 * 2.0))  # 3ε² = K₁/K₂ at ε_d = 0
+    for eps, expected in [(0.2, EpsFromStress), (0.9 * peak, type(None))]:
+        y = system.pack(eps, 0.0, 1.0, 1e-3)
+        assert isinstance(pick(system, y), expected)
+    # the root on the inner branch: σ^e(ε) = Σ − ηγ̇ to round-off, ε below the peak
+    red = EpsFromStress(system)
+    y = system.pack(0.3, 0.0, 1.0, 0.2)
+    full = red.expand(0.5, red.reduce(y))
+    s = system.decode(0.5, full)
+    assert 0 < s.eps < peak
+    assert system.sigma_e(s)[0] + system.eta * s.gamma_dot == pytest.approx(
+        float(system.drive.value(0.5)), rel=1e-14
+    )
 
 
 def test_pick_eliminates_the_smaller_part_of_the_stress_and_leave_has_hysteresis():

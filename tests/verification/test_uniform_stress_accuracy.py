@@ -139,3 +139,40 @@ def test_viscous_dominated_creep_keeps_the_strain_accurate(corot):
     # whose CVODE weight rtol·|ln θ| is 11 rtol here (θ ≈ 2e-5), and γ̇ no longer pins it
     assert err["tm"].max() < 300 * rtol and err["tm"][t > 15].max() < 5 * rtol
     assert fin.extra["stress_constraint_drift"] < 1e-14
+
+
+def test_quartic_creep_keeps_the_constraint_and_the_rate():
+    """Quartic elasticity (Eq. (19)), constant τ, a creep from rest (QA 10b's case): with the full
+    system the constraint drifted to 3.5e-6 and γ̇ ended 831× rtol off at rtol 1e-8 (2060× at 1e-10);
+    ε now comes from the cubic's inner root. Reference: Radau on ε' = γ̇ − ε/τ with
+    γ̇ = (Σ − (K₁ − K₂ε²)ε)/η (τ constant: θ does not feed back)."""
+    K1, K2, eta, tau, sigma, t_end, rtol = 3.077, 21.69, 0.036720918, 0.3627, 0.3902, 0.6542, 1e-8
+    raw = {
+        "name": "quartic-creep",
+        "solver": "uniform",
+        "material": {
+            "K": K1,
+            "eta": eta,
+            "relaxation": {"law": "constant", "tau": tau},
+            "meso": {"r_m": 5.027},
+            "elasticity": {"law": "quartic", "K2": K2},
+        },
+        "drive": {"control": "stress", "value": sigma},
+        "time": {"t_end": t_end, "rtol": rtol, "atol": 1e-11},
+        "output": {"times": {"count": 20}},
+    }
+    rec = Recorder()
+    fin = uniform.solve(case_from_dict(raw), rec)
+    t = rec.column("t")
+
+    def rhs(_, u):
+        return [(sigma - (K1 - K2 * u[0] ** 2) * u[0]) / eta - u[0] / tau]
+
+    ref = solve_ivp(rhs, (0.0, t_end), [0.0], method="Radau", t_eval=t, rtol=1e-13, atol=1e-16)
+    eps_ref = ref.y[0]
+    gd_ref = (sigma - (K1 - K2 * eps_ref**2) * eps_ref) / eta
+    err_gd = np.abs(rec.column("gamma_dot") - gd_ref) / np.abs(gd_ref)
+    err_eps = np.abs(rec.column("eps_e") - eps_ref)[1:] / eps_ref[1:]
+    print(f"quartic creep: γ̇ {err_gd.max() / rtol:.1f} rtol, ε {err_eps.max() / rtol:.1f} rtol")
+    assert err_gd.max() < 30 * rtol and err_eps.max() < 30 * rtol  # measured 12.9 and 1.3
+    assert fin.extra["stress_constraint_drift"] < 1e-14  # 3.5e-6 before

@@ -59,6 +59,34 @@ def stress_values(
     return keff * eps, keff * eps_d
 
 
+def shear_strain(
+    sig: float, eps_d: float, K: float, K2: float | None = None
+) -> tuple[float, float]:
+    """(ε, ∂σ^e/∂ε) with σ^e(ε, ε_d) = sig on the branch through ε = 0 where ∂σ^e/∂ε > 0.
+
+    Linear: sig/K. Quartic (Eq. (19)): σ^e = k ε − K₂ε³, k = K₁ − K₂ε_d², increasing for
+    3ε² < k/K₂; Newton from sig/k is monotone there (the cubic is concave for ε > 0, convex for ε < 0,
+    so each iterate stays on the root's side of zero and short of it). Beyond the branch's peak
+    |sig| > (2k/3)√(k/(3K₂)) no ε exists: the peak strain is returned, with slope 0."""
+    if K2 is None:
+        return sig / K, K
+    k = K - K2 * eps_d * eps_d
+    if k <= 0.0:
+        return 0.0, k
+    peak = np.sqrt(k / (3.0 * K2))
+    a = abs(sig)
+    x = a / k
+    if a >= k * peak - K2 * peak**3:
+        return float(np.copysign(peak, sig)), 0.0
+    for _ in range(60):
+        slope = k - 3.0 * K2 * x * x
+        step = (k * x - K2 * x**3 - a) / slope
+        x = min(x - step, peak)
+        if abs(step) <= 1e-16 * max(x, 1e-300):
+            break
+    return float(np.copysign(x, sig)), float(k - 3.0 * K2 * x * x)
+
+
 def normal_stress_difference(sig_d: ArrayLike) -> np.ndarray:
     """N₁ = σ^e_11 − σ^e_22 = 2σ^e_11 (= 2Kε_d for linear elasticity)."""
     return 2.0 * np.asarray(sig_d)

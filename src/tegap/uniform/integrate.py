@@ -124,7 +124,12 @@ def integrate_leg(
         if seg.event is not None or seg.switched is False:
             return seg.result
         y, t = seg.result.y_end, seg.result.t_end
-        log.debug("t = %.6g: %s now from the stress constraint", t, reduction(system, y).eliminated)
+        nxt = reduction(system, y)
+        log.debug(
+            "t = %.6g: %s from the stress constraint",
+            t,
+            "nothing (the full system)" if nxt is None else nxt.eliminated,
+        )
 
 
 @dataclass

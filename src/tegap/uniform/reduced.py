@@ -1,4 +1,4 @@
-"""Stress control with σ^e linear in ε: ε from the constraint instead of its own ODE (MODEL.md §3).
+"""Stress control: ε or γ̇ from the constraint σ^e + ηγ̇ = Σ instead of its own ODE (MODEL.md §3).
 
 Under stress control `UniformSystem` carries (ε, ε_d, ½ − ε_d, u = ln θ, q = γ̇/T_m): γ̇' comes from d/dt
 of σ = σ^e + ηγ̇ = Σ(t) (Eq. (1)), so the constraint itself is only an invariant of the ODEs. That
@@ -6,16 +6,18 @@ direction is neutral — nothing pulls a numerical solution back onto σ^e + η�
 of ε and q add up along it: on a flowing branch, where the meso equation and ε's own equation leave γ̇
 free along a one-parameter family of steady states, γ̇ was off by 20–170× rtol (QA 7a).
 
-For linear and aging elasticity (σ^e = K(θ)·ε, Eq. (40)) the constraint is solved for ε instead:
+The constraint is solved for ε instead (linear and aging elasticity, σ^e = K(θ)·ε, Eq. (40)):
 
     ε = (Σ(t) − ηγ̇)/K(θ),   γ̇ = q·T_m,
 
+and for quartic elasticity (Eq. (19)) the root of σ^e(ε, ε_d) = Σ − ηγ̇ on the branch through ε = 0,
 so it holds to round-off at every step and the neutral direction is gone; ε is the better-conditioned
 unknown to eliminate wherever the viscous stress is not the whole stress (γ̇ from (Σ − Kε)/η would be a
 cancellation on the rest branch of the viscosity bifurcation, where ηγ̇ ≪ Σ). The reduced unknowns are
 `UniformSystem`'s without ε; its right-hand side and Jacobian are reused through `expand` and the chain
-rule ∂F/∂z + ∂F/∂ε ⊗ ∂ε/∂z. Quartic elasticity (Eq. (19)) keeps the full system: there ε(σ^e) is the root
-of a cubic whose slope vanishes at the yield circle the run has to reach.
+rule ∂F/∂z + ∂F/∂ε ⊗ ∂ε/∂z. That root's slope vanishes at the branch's peak (the yield circle for
+ε_d = 0, which a static-yield run has to reach): within ∂σ^e/∂ε < K₁'/SWITCH of it the full system runs
+(QA 10b: with the full system throughout, a quartic creep drifted to 3.5e-6 and γ̇ was 831× rtol off).
 
 Which unknown to eliminate depends on which part of the stress dominates. ε = (Σ − ηγ̇)/K cancels when
 the viscous stress is most of Σ (large η, or the first instants of a creep from rest): the relative error
@@ -31,12 +33,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from tegap.model import elasticity
 from tegap.uniform.system import UniformSystem
 
 
 def applies(system: UniformSystem) -> bool:
-    """Stress control, η > 0 and σ^e linear in ε (no quartic K₂)."""
-    return bool(system.lay.stress) and system.eta > 0 and system.mm.quartic_K2 is None
+    """Stress control with η > 0."""
+    return bool(system.lay.stress) and system.eta > 0
 
 
 SWITCH = 4.0  # hysteresis of the choice between the two reductions (module docstring)
@@ -84,7 +87,8 @@ class _FromConstraint:
 
 
 class EpsFromStress(_FromConstraint):
-    """ε = (Σ(t) − ηγ̇)/K(θ), γ̇ = q·T_m: for the elastic-dominated side."""
+    """ε with σ^e(ε, ε_d, θ) = Σ(t) − ηγ̇, γ̇ = q·T_m: for the elastic-dominated side (linear and aging
+    elasticity: ε = (Σ − ηγ̇)/K(θ); quartic: the root on the inner branch, `elasticity.shear_strain`)."""
 
     eliminated = "eps_e"
 
@@ -92,33 +96,37 @@ class EpsFromStress(_FromConstraint):
         super().__init__(system, system.lay.e)
         self.e = self.dropped
 
-    def _modulus(self, y: np.ndarray) -> tuple[float, float]:
-        """(K, dK/dθ) as σ^e per unit ε and its θ-derivative, at the state's ε_d and θ."""
-        sy = self.system
-        ed = float(y[sy.lay.d]) if sy.lay.corot else 0.0
-        st = sy.mm.stress(1.0, ed, sy.theta_of(y))
-        return float(st["sig"]), float(st["s_th"])
-
     def value(self, t: float, y: np.ndarray) -> float:
         sy = self.system
         gd = float(y[sy.lay.gd]) * sy.sqrt_theta_of(y)
-        return (float(sy.drive.value(t)) - sy.eta * gd) / self._modulus(y)[0]
+        ed = float(y[sy.lay.d]) if sy.lay.corot else 0.0
+        K = float(sy.mm.modulus(sy.theta_of(y))[0])
+        target = float(sy.drive.value(t)) - sy.eta * gd
+        return elasticity.shear_strain(target, ed, K, sy.mm.quartic_K2)[0]
 
     def gradient(self, y: np.ndarray) -> np.ndarray:
-        """(θ = e^u, γ̇ = q e^{u/2}) ∂ε/∂q = −ηT_m/K and ∂ε/∂u = −(ηγ̇/2 + ε θ dK/dθ)/K."""
+        """From ∂C = 0, C = σ^e + ηγ̇ − Σ (θ = e^u, γ̇ = q e^{u/2}): ∂ε/∂q = −ηT_m/s_e,
+        ∂ε/∂ε_d = −s_d/s_e, ∂ε/∂u = −(ηγ̇/2 + θ ∂σ^e/∂θ)/s_e, s_e = ∂σ^e/∂ε (linear: K)."""
         sy, lay = self.system, self.system.lay
-        K, dK = self._modulus(y)
+        st = _stress(sy, y)
+        s_e = float(st["s_e"])
         tm = sy.sqrt_theta_of(y)
         gd = float(y[lay.gd]) * tm
         deps = np.zeros(lay.n)
-        deps[lay.gd] = -sy.eta * tm / K
-        deps[lay.th] = -(0.5 * sy.eta * gd + float(y[self.e]) * sy.theta_of(y) * dK) / K
+        deps[lay.gd] = -sy.eta * tm / s_e
+        if lay.corot:
+            deps[lay.d] = -float(st["s_d"]) / s_e
+        deps[lay.th] = -(0.5 * sy.eta * gd + sy.theta_of(y) * float(st["s_th"])) / s_e
         return deps
 
     def leave(self, t: float, y: np.ndarray) -> float:
-        """Root function (upward crossing ends the segment): |ηγ̇| − SWITCH·|σ^e|."""
+        """Root function (upward crossing ends the segment): |ηγ̇| − SWITCH·|σ^e|, relative to their sum;
+        quartic elasticity also ends it where ∂σ^e/∂ε falls to 1/SWITCH of K₁ − K₂ε_d² (its inverse, and
+        ∂ε/∂z ∝ 1/s_e, would be singular at the branch's peak: the yield circle for ε_d = 0)."""
         viscous, elastic = stress_parts(self.system, y)
-        return viscous - SWITCH * elastic
+        g = (viscous - SWITCH * elastic) / max(viscous + elastic, 1e-300)
+        stiff = _stiffness(self.system, y)
+        return g if stiff is None else max(g, 1.0 / SWITCH - stiff)
 
 
 class RateFromStress(_FromConstraint):
@@ -131,21 +139,16 @@ class RateFromStress(_FromConstraint):
         super().__init__(system, system.lay.gd)
         self.q = self.dropped
 
-    def _stress(self, y: np.ndarray) -> dict:
-        sy = self.system
-        ed = float(y[sy.lay.d]) if sy.lay.corot else 0.0
-        return sy.mm.stress(float(y[sy.lay.e]), ed, sy.theta_of(y))
-
     def value(self, t: float, y: np.ndarray) -> float:
         sy = self.system
-        sig_e = float(self._stress(y)["sig"])
+        sig_e = float(_stress(sy, y)["sig"])
         return (float(sy.drive.value(t)) - sig_e) / (sy.eta * sy.sqrt_theta_of(y))
 
     def gradient(self, y: np.ndarray) -> np.ndarray:
         """(θ = e^u, T_m = e^{u/2}) ∂q/∂ε = −∂σ^e/∂ε /(ηT_m), ∂q/∂ε_d = −∂σ^e/∂ε_d /(ηT_m),
         ∂q/∂u = −θ ∂σ^e/∂θ /(ηT_m) − ½q."""
         sy, lay = self.system, self.system.lay
-        st = self._stress(y)
+        st = _stress(sy, y)
         eta_tm = sy.eta * sy.sqrt_theta_of(y)
         dq = np.zeros(lay.n)
         dq[lay.e] = -float(st["s_e"]) / eta_tm
@@ -158,6 +161,24 @@ class RateFromStress(_FromConstraint):
         """Root function (upward crossing ends the segment): |σ^e| − SWITCH·|ηγ̇|."""
         viscous, elastic = stress_parts(self.system, y)
         return elastic - SWITCH * viscous
+
+
+def _stress(system: UniformSystem, y: np.ndarray) -> dict:
+    """σ^e and its partials at a full state."""
+    lay = system.lay
+    ed = float(y[lay.d]) if lay.corot else 0.0
+    return system.mm.stress(float(y[lay.e]), ed, system.theta_of(y))
+
+
+def _stiffness(system: UniformSystem, y: np.ndarray) -> float | None:
+    """Quartic: ∂σ^e/∂ε / (K₁ − K₂ε_d²), 1 at ε = 0 and 0 at the branch's peak; None otherwise."""
+    K2 = system.mm.quartic_K2
+    if K2 is None:
+        return None
+    lay = system.lay
+    ed = float(y[lay.d]) if lay.corot else 0.0
+    k = float(system.mm.modulus(system.theta_of(y))[0]) - K2 * ed * ed
+    return float(_stress(system, y)["s_e"]) / k if k > 0 else 0.0
 
 
 def stress_parts(system: UniformSystem, y: np.ndarray) -> tuple[float, float]:
@@ -173,13 +194,21 @@ def stress_parts(system: UniformSystem, y: np.ndarray) -> tuple[float, float]:
 Reduction = EpsFromStress | RateFromStress
 
 
-def pick(system: UniformSystem, y: np.ndarray) -> Reduction:
+def pick(system: UniformSystem, y: np.ndarray) -> Reduction | None:
     """The reduction for a segment starting at the full state y: γ̇ eliminated when |ηγ̇| > 2|σ^e|.
     Between ½ and 2 either amplifies by ≤ 2; ε is eliminated there because q = γ̇/T_m has no
     absolute tolerance while a carried ε has the case's atol (under Σ = 0, r = 1 exactly, and a
-    relaxing ε of 5e-7 came out 1.3e-6 off at atol 1e-14 with γ̇ eliminated, 8e-8 with ε)."""
+    relaxing ε of 5e-7 came out 1.3e-6 off at atol 1e-14 with γ̇ eliminated, 8e-8 with ε).
+    Quartic elasticity within 2/SWITCH of its branch's peak in ∂σ^e/∂ε (close to static yield):
+    None, the full system (ε and q integrated, the constraint an invariant re-imposed at segment
+    starts), because ε(σ^e) is singular there."""
     viscous, elastic = stress_parts(system, y)
-    return RateFromStress(system) if viscous > 2.0 * elastic else EpsFromStress(system)
+    if viscous > 2.0 * elastic:
+        return RateFromStress(system)
+    stiff = _stiffness(system, y)
+    if stiff is not None and stiff < 2.0 / SWITCH:
+        return None
+    return EpsFromStress(system)
 
 
 def reduction(system: UniformSystem, y: np.ndarray | None = None) -> Reduction | None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import types
 
 import numpy as np
@@ -103,3 +104,32 @@ def test_a_failure_without_a_time_from_ida_reports_the_last_time_reached(monkeyp
     t_fail = err.value.t
     assert 0.5 <= t_fail <= 1.0, t_fail
     assert "e-310" not in str(err.value)
+
+
+def test_a_cold_start_failure_under_a_sublinear_power_law_names_theta_reg(tmp_path):
+    """QA 10b: T_m = 0, 1/τ ∝ T_m^0.5, the default θ_reg = 1e-20·θ_s = 2.1e-23 puts the rate's slope at
+    θ = 0 at 1e17 and IDA's first steps fail ('Convergence tests failed …', no remedy named). The
+    message now names θ_reg and its slope; with θ_reg = 1e-12 the case runs."""
+    from tegap.run import run_case
+
+    raw = {
+        "name": "cold-start",
+        "material": {
+            "K": 4.573,
+            "eta": 15.35,
+            "relaxation": {"law": "power", "n": 0.5, "lambda": 5.302},
+            "meso": {"r_m": 0.2418, "f": 0.7699},
+        },
+        "gap": {"L": 1.0, "elements": 16},
+        "drive": {"control": "stress", "value": 0.9052},
+        "initial": {"T_m": 0.0, "eps_e": 0.1813},
+        "time": {"t_end": 5.0, "rtol": 1e-6, "atol": 1e-10},
+        "output": {"times": {"count": 5}, "plots": False, "vtu": False},
+    }
+    with pytest.raises(RunFailure):
+        run_case(case_from_dict(raw), tmp_path / "a", quiet=True)
+    s = json.loads((tmp_path / "a" / "summary.json").read_text())
+    assert s["status"] == "failed"
+    assert "theta_reg" in s["reason"] and "slope" in s["reason"]
+    raw["material"]["relaxation"]["theta_reg"] = 1e-12
+    assert run_case(case_from_dict(raw), tmp_path / "b", quiet=True)["status"] == "ok"

@@ -390,6 +390,22 @@ class Stepper:
             f"y = {first['y']:.6g}"
         )
 
+    def _cold_start_hint(self, y: np.ndarray) -> str:
+        """For a failure at a leg's first step from θ = 0 somewhere with 1/τ ∝ T_mⁿ, n < 2 (power or
+        Herschel–Bulkley law): the rate's slope at θ = 0 is θ_reg^{n/2−1} (QA 10b: n = 0.5, θ_reg =
+        2e-23, slope 1e17; IDA's first steps failed; θ_reg = 1e-12 ran it)."""
+        r = self.P.model.material.relaxation
+        if r.law not in ("power", "herschel_bulkley") or r.n >= 2 or r.theta_reg is None:
+            return ""
+        if float(np.min(y[self.P.layout.theta])) > 0:
+            return ""
+        slope = r.theta_reg ** (0.5 * r.n - 1.0)
+        return (
+            f"; the start is from T_m = 0, where 1/τ ∝ T_m^{r.n:g} has the slope "
+            f"θ_reg^(n/2−1) = {slope:.2g} (material.relaxation.theta_reg = {r.theta_reg:.2g}): a "
+            "larger theta_reg (its relative error is (1 − n/2)·θ_reg/θ) or T_m > 0 may let it start"
+        )
+
     def theta_min_report(self) -> dict:
         """The lowest θ = T_m² of all steps, when and where (`summary.json` `theta_min`): only output
         times fail a run (`_check_theta`), so a transient undershoot between them shows here."""
@@ -486,7 +502,8 @@ class Stepper:
                         if unset or not t_ok <= t_fail <= t_end_leg:
                             t_fail = max(self._t_seen, t_ok)
                         raise self._fail(
-                            f"IDA: {res.message}{self._first_negative_text(t_fail)}",
+                            f"IDA: {res.message}{self._first_negative_text(t_fail)}"
+                            + (self._cold_start_hint(y_start) if t_fail <= t0 else ""),
                             t_fail,
                             res.y,
                             res.yp,

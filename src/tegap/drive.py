@@ -163,7 +163,10 @@ def output_times(times, t_end: float) -> np.ndarray:
         ts = np.linspace(0.0, t_end, times.count + 1)
     ts = ts[(ts >= 0) & (ts <= t_end)]
     ts = np.unique(np.concatenate([[0.0], ts, [t_end]]))
-    return ts
+    # times within round-off of the next one are that one (QA 10b: every = 0.1745 up to 1.745 gave
+    # 10·0.1745 = 1.7449999999999999 and 1.745, two rows); the later is kept, so t_end stays last
+    close = np.diff(ts, append=np.inf) <= 1e-12 * max(t_end, 1e-300)
+    return ts[~close]
 
 
 def segments(t_out: np.ndarray, breaks: list[float]) -> list[np.ndarray]:

@@ -66,6 +66,15 @@ def test_output_times_include_ends_and_legs_split_at_breaks():
     np.testing.assert_allclose(output_times(log_case.output.times, 10.0), [0, 0.01, 0.1, 1, 10])
 
 
+def test_output_times_have_no_round_off_twin_of_t_end():
+    """every = 0.1745 to t_end = 1.745: 10·0.1745 = 1.7449999999999999 and t_end made two rows 2e-16
+    apart (QA 10b); one row at exactly t_end now, and evenly spaced ones are kept."""
+    case = case_from_dict(_with(BASE, "output.times", {"every": 0.1745}))
+    ts = output_times(case.output.times, 1.745)
+    assert len(ts) == 11 and ts[-1] == 1.745
+    assert np.min(np.diff(ts)) > 0.17
+
+
 def _reference_value(segs, before, t):
     """The protocol read directly from its segments (independent of DriveSignal's tables)."""
     if t < 0:

@@ -497,3 +497,28 @@ def test_corotational_solid_at_theta_zero_is_noted_on_the_gap_and_softens_as_sin
     assert any("softens past γ = π/4" in n for n in case_notes(case_from_dict(gap_raw)))
     gap_raw["material"]["relaxation"] = {"law": "constant", "tau": 1.0}  # relaxes at T_m = 0
     assert not any("co-rotational elastic solid" in n for n in case_notes(case_from_dict(gap_raw)))
+
+
+def test_a_transient_flow_curve_from_theta_zero_with_t1_is_noted():
+    """A transient flow curve starts from the case's initial state, so T_m = 0 with meso.T1 sits at
+    Eq. (41)'s fixed point there too (QA 10b: 136 s, then the step limit, no note); a steady flow
+    curve solves for the steady states and is not noted."""
+    from tegap.config import case_from_dict
+    from tegap.config.solver_rules import case_notes
+
+    raw = {
+        "name": "fc",
+        "material": {
+            "K": 2.0,
+            "eta": 0.01,
+            "relaxation": {"law": "power", "n": 1.0, "lambda": 2.0},
+            "meso": {"r_m": 1.0, "T1": 0.5},
+        },
+        "drive": {"control": "rate", "value": 1.0},
+        "initial": {"T_m": 0.0},
+        "time": {"t_end": 1.0},
+        "flow_curve": {"method": "transient", "rates": {"list": [0.1, 1.0]}, "dwell": 5.0},
+    }
+    assert any("fixed point of Eq. (41)" in n for n in case_notes(case_from_dict(raw)))
+    raw["flow_curve"] = {"method": "steady", "rates": {"list": [0.1, 1.0]}}
+    assert not any("fixed point of Eq. (41)" in n for n in case_notes(case_from_dict(raw)))

@@ -20,10 +20,11 @@ def _uniform_value(value: float | s.Profile) -> float | None:
 def theta_zero_fixed_point(case: s.Case) -> bool:
     """T_m(0) = 0 (uniform, not a critical start) with the aging meso law, Eq. (41): θ = 0 is then a
     fixed point that shear makes unstable, ∂θ/∂t ≈ r_m f²γ̇²θ/T₁² for θ ≪ T₁²."""
+    fc = case.flow_curve  # steady: steady states solved for; transient: starts from this state
     return (
         case.material.meso.T1 is not None
         and not case.initial.critical
-        and case.flow_curve is None
+        and (fc is None or fc.method == "transient")
         and _uniform_value(case.initial.T_m) == 0.0
     )
 

@@ -133,3 +133,25 @@ def test_a_cold_start_failure_under_a_sublinear_power_law_names_theta_reg(tmp_pa
     assert "theta_reg" in s["reason"] and "slope" in s["reason"]
     raw["material"]["relaxation"]["theta_reg"] = 1e-12
     assert run_case(case_from_dict(raw), tmp_path / "b", quiet=True)["status"] == "ok"
+
+
+def test_static_yield_root_sees_a_p2_strain_at_the_element_ends():
+    """P2: ε is DG P1, largest at an element's end, which no Gauss point sees (QA 10b: 51 elements
+    passed the yield circle by 1.1 % at the wall and never stopped). A strain linear in y from 0 to
+    1.02 of the yield radius over the gap: the ends see it beyond the circle, the Gauss points not."""
+    raw = _raw()
+    raw["material"]["elasticity"] = {"law": "quartic", "K2": 2.0}  # radius √(K₁/3K₂) = 0.408
+    raw["gap"] = {"L": 1.0, "elements": 4, "order": 2}
+    P = build_problem(case_from_dict(raw))
+    stepper = Stepper(P, Residual(P))
+    radius = np.sqrt(1.0 / 6.0)
+    y = np.zeros(P.layout.n)
+    y[P.layout.theta] = 0.04
+    # the DG P1 strain with ε = 1.02·radius·y/L at every element end (exact for a linear ε)
+    Ee = P.ends.E[:, P.layout.eps].toarray()
+    y[P.layout.eps] = np.linalg.solve(Ee, 1.02 * radius * P.ends.y / P.L)
+    out = np.full(3, np.nan)
+    stepper._events(0.0, y, np.zeros_like(y), out)
+    e_gauss = P.quad.E @ y
+    assert np.max(np.abs(e_gauss)) < radius  # the Gauss points alone would not stop the run
+    assert out[2] < 0

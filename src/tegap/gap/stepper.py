@@ -255,11 +255,7 @@ class Stepper:
             out[0] = gde[0] ** 2 - 0.25 * top
             out[1] = gde[-1] ** 2 - 0.25 * top
             if self.quartic:
-                sq = P.scales(P.quad, y)
-                f = point_fields(P, P.quad, sq, y)
-                mat = P.model
-                K1 = mat.K * sq.K
-                out[2] = float(np.min(elasticity.yield_margin(f["e"], f["ed"], K1, mat.quartic_K2)))
+                out[2] = self._yield_point(y)[0]
             else:
                 out[2] = 1.0
             # never exactly 0: near its root a band-edge function is round-off noise (±1e-13 of 12
@@ -268,6 +264,23 @@ class Stepper:
             out[out == 0.0] = _TINY
 
         return events
+
+    def _yield_point(self, y: np.ndarray) -> tuple:
+        """(lowest yield margin, its point set, fields there, index) over the quadrature points and,
+        at P2, the element ends: a DG P1 strain is largest at an element's end, which no Gauss point
+        sees (QA 10b: 51 P2 elements passed the yield circle by 1.1 % at the wall without the
+        static-yield stop; 102 stopped). P1's strain is constant in an element."""
+        P = self.P
+        best = None
+        order = getattr(P.case.gap, "order", 1)
+        for ps in (P.quad,) if order == 1 else (P.quad, P.ends):
+            sq = P.scales(ps, y)
+            f = point_fields(P, ps, sq, y)
+            m = elasticity.yield_margin(f["e"], f["ed"], P.model.K * sq.K, P.model.quartic_K2)
+            i = int(np.argmin(m))
+            if best is None or m[i] < best[0]:
+                best = (float(m[i]), ps, f, i)
+        return best
 
     @property
     def _events(self):
@@ -524,23 +537,18 @@ class Stepper:
                             out.events.append({"event": f"band_{kind}_{wall}_wall", "t": te})
                             log.info("band edge %s the %s wall at t = %.6g", kind, wall, te)
                     if which[2] != 0:
-                        sq = P.scales(P.quad, y)
-                        f = point_fields(P, P.quad, sq, y)
-                        m = elasticity.yield_margin(
-                            f["e"], f["ed"], P.model.K * sq.K, P.model.quartic_K2
-                        )
-                        i = int(np.argmin(m))
+                        _, ps, f, i = self._yield_point(y)
                         sig_e = float(f["st"]["sig"][i])
                         out.static_yield = {  # the uniform core's keys, plus where in the gap
                             "t": te,
-                            "y": float(P.quad.y[i]),
+                            "y": float(ps.y[i]),
                             "sigma": sig_e + P.model.eta * float(f["gd"][i]),
                             "sigma_e": sig_e,
                             "eps_e": float(f["e"][i]),
                             "eps_d": float(f["ed"][i]),
                             "gamma_dot": float(f["gd"][i]),
                         }
-                        log.info("static yield (Eq. (18)) at t = %.6g, y = %.6g", te, P.quad.y[i])
+                        log.info("static yield (Eq. (18)) at t = %.6g, y = %.6g", te, ps.y[i])
                         emit(te, y, yp)
                         out.t, out.y, out.yp = te, y, yp
                         nfev += res.nfev

@@ -155,3 +155,48 @@ def test_static_yield_root_sees_a_p2_strain_at_the_element_ends():
     e_gauss = P.quad.E @ y
     assert np.max(np.abs(e_gauss)) < radius  # the Gauss points alone would not stop the run
     assert out[2] < 0
+
+
+def test_theta_below_zero_with_the_consistent_p1_mass_names_the_lumped_one(tmp_path):
+    """QA 10b: a T_m step from 0 (h = 0.34 healing lengths, so `auto` keeps P1's consistent θ mass)
+    took θ to −0.047 and the run failed without a remedy; the reason now names gap.theta_mass:
+    lumped, with which the same case runs."""
+    from tegap.run import run_case
+
+    raw = {
+        "name": "theta-neg",
+        "solver": "gap",
+        "material": {
+            "K": 1.522,
+            "eta": 0.0016176,
+            "relaxation": {"law": "hybrid", "lambda1": 13.07, "T0": 0.03423},
+            "meso": {"r_m": 0.5436, "D": 0.03337},
+            "elasticity": {"law": "quartic", "K2": 8.326},
+            "corotational": True,
+            "strain_diffusion": 0.06899,
+        },
+        "gap": {"L": 7.617, "elements": 91, "order": 1},
+        "drive": {
+            "control": "rate",
+            "protocol": [{"until": 1.065, "ramp_to": 1.737}],
+            "initial_value": 3.667,
+        },
+        "initial": {
+            "T_m": {"type": "step", "y0": 4.522, "left": 0.0, "right": 1.824},
+            "eps_e": {
+                "type": "band",
+                "y1": 2.729,
+                "y2": 4.93,
+                "inside": 0.07113,
+                "outside": 0.08298,
+            },
+            "eps_d": 0.01068,
+        },
+        "time": {"t_end": 0.2, "rtol": 1e-6, "atol": 1e-8},
+        "output": {"times": {"count": 16}, "plots": False, "vtu": False},  # θ checked at 0.0125
+    }
+    with pytest.raises(RunFailure) as err:
+        run_case(case_from_dict(raw), tmp_path / "a", quiet=True)
+    assert "gap.theta_mass: lumped" in str(err.value)
+    raw["gap"]["theta_mass"] = "lumped"
+    assert run_case(case_from_dict(raw), tmp_path / "b", quiet=True)["status"] == "ok"

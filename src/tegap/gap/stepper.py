@@ -381,6 +381,8 @@ class Stepper:
         i = int(np.argmin(th))
         if th[i] < -self._theta_tol(th):
             reason = f"meso-temperature θ = T_m² < 0 ({th[i]:.3g})" + self._first_negative_text(t)
+            if "first below 0" not in reason:
+                reason += self._mass_hint()
             failure = RunFailure(
                 reason,
                 t=t,
@@ -401,7 +403,15 @@ class Stepper:
         return (
             f"; θ = T_m² first below 0 ({first['value']:.3g}) at the step t = {first['t']:.6g}, "
             f"y = {first['y']:.6g}"
-        )
+        ) + self._mass_hint()
+
+    def _mass_hint(self) -> str:
+        """With P1's consistent θ mass (`gap.theta_mass: auto` at a resolved healing length): the
+        lumped one is an M-matrix and keeps θ ≥ 0 (QA 10b: two runs with θ < 0 next to a jump from
+        θ = 0 at h = 0.34–0.36ℓ ran with it, one in 1.4 s instead of failing after 74 s)."""
+        if self.P.nodal is not self.P.quad:
+            return ""
+        return " (the θ mass is P1's consistent one: gap.theta_mass: lumped keeps θ ≥ 0)"
 
     def _cold_start_hint(self, y: np.ndarray) -> str:
         """For a failure at a leg's first step from θ = 0 somewhere with 1/τ ∝ T_mⁿ, n < 2 (power or

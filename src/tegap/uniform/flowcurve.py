@@ -24,6 +24,7 @@ import time as _time
 import numpy as np
 
 from tegap.drive import DriveSignal
+from tegap.errors import RunFailure
 from tegap.model import elasticity
 from tegap.model.material import MaterialModel, uniform_density_material
 from tegap.results import Final, Frame, RunMeta
@@ -168,15 +169,24 @@ def flow_curve(case, observer) -> Final:
             if y is None:
                 y = initial_state(case, system)
             times = np.array([0.0, fc.dwell])
-            with captured(log):
-                leg = integrate_leg(
-                    system,
-                    y,
-                    times,
-                    time=case.time,
-                    stats=stats,
-                    on_output=lambda t, yk: None,
-                )
+            try:
+                with captured(log):
+                    leg = integrate_leg(
+                        system,
+                        y,
+                        times,
+                        time=case.time,
+                        stats=stats,
+                        on_output=lambda t, yk: None,
+                    )
+            except RunFailure as exc:
+                # each dwell integrates from its own 0: report the elapsed time, as the frames and
+                # t_reached do, and the rate (QA 10b: failure.t 2.30 beside t_reached 10.0)
+                if exc.t is not None:
+                    exc.t += t0
+                exc.reason += f" (flow curve: the dwell at γ̇ = {gd:g} from t = {t0:g})"
+                exc.args = (exc.render(),)
+                raise
             y = leg.y_end
             t0 += fc.dwell
             row = _row(system, t0, float(gd), y)

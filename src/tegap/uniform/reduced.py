@@ -31,6 +31,8 @@ the hysteresis keeps a drive whose r hovers near 1 (Σ crossing zero: r = 1 ther
 
 from __future__ import annotations
 
+import abc
+
 import numpy as np
 
 from tegap.model import elasticity
@@ -45,7 +47,7 @@ def applies(system: UniformSystem) -> bool:
 SWITCH = 4.0  # hysteresis of the choice between the two reductions (module docstring)
 
 
-class _FromConstraint:
+class _FromConstraint(abc.ABC):
     """A reduced system z = y without the unknown `dropped`, which `value(t, y)` takes from σ^e + ηγ̇
     = Σ(t); the `UniformSystem` right-hand side and Jacobian through `expand` and the chain rule."""
 
@@ -57,12 +59,13 @@ class _FromConstraint:
         self.keep = np.array([i for i in range(system.lay.n) if i != dropped])
         self.n = len(self.keep)
 
+    @abc.abstractmethod
     def value(self, t: float, y: np.ndarray) -> float:
-        raise NotImplementedError
+        """The dropped unknown from σ^e + ηγ̇ = Σ(t) at the other unknowns of y."""
 
+    @abc.abstractmethod
     def gradient(self, y: np.ndarray) -> np.ndarray:
         """∂value/∂y over the full layout (the dropped entry ignored)."""
-        raise NotImplementedError
 
     def expand(self, t: float, z: np.ndarray) -> np.ndarray:
         """The full `UniformSystem` state with the dropped unknown from the constraint."""

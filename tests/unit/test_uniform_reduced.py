@@ -47,17 +47,31 @@ def _system(material: dict, control: str = "stress"):
     return make_system(case, DriveSignal.from_config(case.drive))
 
 
-@pytest.mark.parametrize("kind", [EpsFromStress, RateFromStress])
+@pytest.mark.parametrize("log_theta", [True, False], ids=["ln-theta", "theta"])
+@pytest.mark.parametrize("kind", [EpsFromStress, RateFromStress, None])
 @pytest.mark.parametrize("variant", sorted(VARIANTS))
-def test_reduced_jacobian_matches_central_differences(variant, kind, rng):
-    """ε (`EpsFromStress`) or γ̇ (`RateFromStress`) from the constraint: σ^e + ηγ̇ = Σ to round-off,
-    the other unknowns as given, and the chain-rule Jacobian against central differences."""
-    system = _system({**MATERIAL, **VARIANTS[variant]})
-    red = kind(system)
+def test_reduced_jacobian_matches_central_differences(variant, kind, log_theta, rng):
+    """ε (`EpsFromStress`) or γ̇ (`RateFromStress`) from the constraint, or neither (the full
+    system), with u = ln θ or θ itself (`theta_form`) in the θ slot: σ^e + ηγ̇ = Σ to round-off, the
+    other unknowns as given, and the (chain-rule) Jacobian against central differences."""
+    canonical = _system({**MATERIAL, **VARIANTS[variant]})
+    system = canonical if log_theta else canonical.theta_form()
     lay = system.lay
+    if kind is None:
+        for _ in range(3):
+            y = system.native(
+                canonical.pack(rng.uniform(-0.3, 0.3), rng.uniform(0, 0.3), 0.7, rng.uniform(-1, 1))
+            )
+            t = rng.uniform(0.1, 0.9)
+            J, fd = system.jac(t, y), central_jacobian(system.rhs, t, y)
+            ns = lay.n_state
+            scale = np.max(np.abs(fd[:ns, :ns])) + 1.0
+            assert np.max(np.abs(J[:ns, :ns] - fd[:ns, :ns])) < 1e-6 * scale, variant
+        return
+    red = kind(system)
     for _ in range(3):
         eps, eps_d = rng.uniform(-0.3, 0.3), rng.uniform(0.0, 0.3)
-        y = system.pack(eps, eps_d, rng.uniform(0.2, 2.0), rng.uniform(-1.0, 1.0))
+        y = system.native(canonical.pack(eps, eps_d, rng.uniform(0.2, 2.0), rng.uniform(-1.0, 1.0)))
         t = rng.uniform(0.1, 0.9)
         z = red.reduce(y)
         assert len(z) == lay.n - 1

@@ -176,3 +176,60 @@ def test_quartic_creep_keeps_the_constraint_and_the_rate():
     print(f"quartic creep: γ̇ {err_gd.max() / rtol:.1f} rtol, ε {err_eps.max() / rtol:.1f} rtol")
     assert err_gd.max() < 30 * rtol and err_eps.max() < 30 * rtol  # measured 12.9 and 1.3
     assert fin.extra["stress_constraint_drift"] < 1e-14  # 3.5e-6 before
+
+
+@pytest.mark.parametrize("rtol", [1e-6, 1e-8])
+def test_start_far_below_the_heating_level_is_accurate(rtol):
+    """A co-rotational power-law creep from T_m = 1e-6 with a reversal (Kε₀ > Σ: γ̇(0) = −2.88), QA 10b:
+    θ ≈ θ₀ + r_m f²γ̇²t rises linearly from 1e-12, where ln θ and q = γ̇/T_m ∝ (θ₀ + at)^(−½) are
+    singular: T_m ended 96× / 240× rtol off at rtol 1e-6 / 1e-8. The start now carries θ and takes γ̇
+    from the constraint until heating no longer dominates (`integrate._theta_form`). Reference:
+    Radau in (ε, ε_d, θ) with γ̇ = (Σ − Kε)/η."""
+    K, eta, lam, rm, f, sigma, eps0, tm0, t_end = (
+        3.196,
+        0.006896968,
+        2.697,
+        0.4555,
+        1.711,
+        0.05563,
+        0.02363,
+        1e-6,
+        3.278,
+    )
+    raw = {
+        "name": "cold-start",
+        "solver": "uniform",
+        "material": {
+            "K": K,
+            "eta": eta,
+            "corotational": True,
+            "relaxation": {"law": "power", "n": 1.0, "lambda": lam},
+            "meso": {"r_m": rm, "f": f},
+        },
+        "drive": {"control": "stress", "value": sigma},
+        "initial": {"eps_e": eps0, "T_m": tm0},
+        "time": {"t_end": t_end, "rtol": rtol, "atol": 1e-14},
+        "output": {"times": {"list": [1e-6, 1e-4, 1e-2, 0.1, 1.0, t_end]}},
+    }
+    rec = Recorder()
+    uniform.solve(case_from_dict(raw), rec)
+    t = rec.column("t")
+
+    def rhs(_, u):
+        e, ed, th = u
+        gd = (sigma - K * e) / eta
+        g = lam * math.sqrt(max(th, 0.0))
+        return [gd * (1 - 2 * ed) - g * e, 2 * gd * e - g * ed, -rm * (th - f * f * gd * gd)]
+
+    ref = solve_ivp(
+        rhs, (0.0, t_end), [eps0, 0.0, tm0**2], method="Radau", t_eval=t, rtol=1e-12, atol=1e-30
+    )
+    tm_ref = np.sqrt(ref.y[2])
+    gd_ref = (sigma - K * ref.y[0]) / eta
+    err_tm = np.abs(rec.column("T_m") - tm_ref)[1:] / tm_ref[1:]
+    # γ̇ reverses near t = 0.01 (−2.88 → +0.005): there relative to its scale 2.88, else to itself
+    err_gd = np.abs(rec.column("gamma_dot") - gd_ref)[1:] / np.abs(gd_ref[1:])
+    near = np.abs(t[1:] - 1e-2) < 1e-9
+    err_gd[near] *= np.abs(gd_ref[1:][near]) / np.max(np.abs(gd_ref))
+    print(f"rtol {rtol:g}: T_m {err_tm.max() / rtol:.1f} rtol, γ̇ {err_gd.max() / rtol:.1f} rtol")
+    assert err_tm.max() < 20 * rtol and err_gd.max() < 20 * rtol  # measured 3.3 / 7.2 (T_m)

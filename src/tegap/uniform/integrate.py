@@ -56,7 +56,10 @@ def atol_vector(system: UniformSystem, atol: float, atol_theta: float | None = N
     a = np.full(lay.n, atol)
     a[lay.q0 :] = atol * 1e-2
     a[lay.quad("gamma")] = atol
-    if lay.stress:
+    if lay.stress and not system.log_theta:
+        a[lay.th] = Q_ATOL  # θ itself (`_theta_form`, a start from θ ≪ f²γ̇²): relative only
+        a[lay.gd] = Q_ATOL
+    elif lay.stress:
         a[lay.th] = max(atol, 1e-10)  # u = ln θ: dimensionless
         # q = γ̇/T_m relative only: with `atol` it became noise once below it on the hybrid law's rest
         # branch (1/τ ∝ T_m², so q ∝ T_m → 0): 99 of 201 rows had γ̇ < 0 under Σ > 0 and γ̇(200) was
@@ -108,9 +111,10 @@ def integrate_leg(
     `event(t, y)`: a scalar whose downward zero crossing ends the run (static yield); the leg then
     returns at the event time with `event = {"t": ...}` and the outputs reached before it.
 
-    Under stress control with σ^e linear in ε the leg runs in segments, each on one reduction of
-    `tegap.uniform.reduced` (ε or γ̇ from the constraint, whichever the stress's split favours); a
-    segment ends where its reduction's `leave` crosses zero and the next starts there on the other.
+    Under stress control the leg runs in segments, each on one reduction of `tegap.uniform.reduced`
+    (ε or γ̇ from the constraint, whichever the stress's split favours) and with ln θ or θ itself
+    (`_theta_form`); a segment ends where its reduction's `leave` or the θ form's root crosses zero,
+    and the next starts there on the other.
     """
     t0, t1 = float(times[0]), float(times[-1])
     if t1 <= t0:
@@ -119,17 +123,51 @@ def integrate_leg(
     y, t = np.array(y0, dtype=float), t0
     since_output = [0]  # steps since the last output, across segments (the max_steps guard)
     while True:
-        red = reduction(system, y)
-        seg = _segment(system, red, y, t, t1, pending, time, stats, on_output, event, since_output)
+        form = _theta_form(system, y)
+        yn = form.native(y)
+        red = reduction(form, yn)
+        log.debug(
+            "t = %.6g: %s from the stress constraint, %s",
+            t,
+            "nothing (the full system)" if red is None else red.eliminated,
+            "ln θ" if form.log_theta else "θ",
+        )
+        seg = _segment(form, red, yn, t, t1, pending, time, stats, on_output, event, since_output)
         if seg.event is not None or seg.switched is False:
             return seg.result
         y, t = seg.result.y_end, seg.result.t_end
-        nxt = reduction(system, y)
-        log.debug(
-            "t = %.6g: %s from the stress constraint",
-            t,
-            "nothing (the full system)" if nxt is None else nxt.eliminated,
-        )
+
+
+# θ itself replaces ln θ (stress control) while heating dominates: f²γ̇²/θ = f²q² above HEAT_ENTER at
+# a segment start, or crossing HEAT_CROSS inside one; back to ln θ below HEAT_LEAVE
+HEAT_ENTER, HEAT_CROSS, HEAT_LEAVE = 100.0, 1000.0, 10.0
+
+
+def _heating(system: UniformSystem, y: np.ndarray) -> float:
+    """f²γ̇²/θ = f²q² of a stress-control state (q = γ̇/T_m, the carried unknown)."""
+    f = system.mm.material.meso.f
+    return (f * float(y[system.lay.gd])) ** 2
+
+
+def _theta_form(system: UniformSystem, y: np.ndarray) -> UniformSystem:
+    """The system a segment starting at the canonical state y runs on: `theta_form()` under stress
+    control while heating dominates, else the system itself (ln θ).
+
+    ln θ keeps the rest branch's θ → 0 accurate, but a start from θ far below f²γ̇² (T_m = 0 seeded
+    at 1e-8 of f|γ̇|, or a small given T_m) is ln θ's singularity: θ ≈ θ₀ + r_m f²γ̇²t rises
+    linearly while ln θ falls like a logarithm towards t = 0, and its CVODE weight rtol·|ln θ| is
+    loose by |ln θ| ≈ 30 — the start was 30–750× rtol off (QA 10b). θ itself is smooth there.
+    Not with the aging meso law, Eq. (41) (`meso.T1`): its rate r_m h(θ), h = θ/(θ + T₁²), makes
+    the rise from θ ≪ T₁² exponential, which ln θ follows exactly (θ there: QA 9b's creeps from
+    T_m = 1e-12 went from 87× to 1.9e6× rtol in γ̇)."""
+    if not _theta_form_applies(system) or _heating(system, y) <= HEAT_ENTER:
+        return system
+    return system.theta_form()
+
+
+def _theta_form_applies(system: UniformSystem) -> bool:
+    """Stress control with the meso law Eq. (8) (no T₁)."""
+    return bool(system.lay.stress) and system.mm.material.meso.T1 is None
 
 
 @dataclass
@@ -142,15 +180,20 @@ class _Segment:
 def _segment(
     system, red, y0, t0, t1, pending, time, stats, on_output, event, since_output
 ) -> _Segment:
-    """One CVODE run from t0 towards t1 on `red` (None: the full system); `pending` output times are
-    consumed as they are reached. Ends at t1, at the user's event, or where `red.leave` crosses zero."""
+    """One CVODE run from t0 towards t1 on `red` (None: the full system) of `system` (either θ form),
+    from y0 in that form; `pending` output times are consumed as they are reached, with states in the
+    canonical form. Ends at t1, at the user's event, or where `red.leave` or the θ form's root crosses
+    zero."""
     rtol, atol = time.rtol, time.atol
     max_steps, max_step, max_order = time.max_steps, time.max_step, time.max_order
     if red is None:
-        model, atols, full, z0 = system, atol_vector(system, atol, time.atol_theta), _same, y0
+        model, atols, native, z0 = system, atol_vector(system, atol, time.atol_theta), _same, y0
     else:
         model, atols = red, red.reduce(atol_vector(system, atol, time.atol_theta))
-        full, z0 = red.expand, red.reduce(y0)
+        native, z0 = red.expand, red.reduce(y0)
+
+    def full(t, z):
+        return system.canonical(native(t, z))
 
     def rhs(t, y, yp):
         yp[:] = model.rhs(t, y)
@@ -168,20 +211,34 @@ def _segment(
         max_step=max_step or 0.0,
         max_order=max_order or 5,
     )
-    roots = []  # (function of the full state, direction); index 0 is the user's event if any
+    # (function, direction, whether it reads the canonical state); index 0 is the user's event if any
+    roots = []
     if event is not None:
-        roots.append((event, -1))
-    if red is not None:
-        roots.append((red.leave, 1))
+        roots.append((event, -1, True))
+    if red is not None and system.log_theta:  # (θ itself: γ̇ from the constraint until it cools)
+        roots.append((red.leave, 1, False))
+    if system.lay.stress and not system.log_theta:  # heating no longer dominates: back to ln θ
+
+        def cooled(t, y):
+            return 1.0 - _heating(system, y) / HEAT_LEAVE
+
+        roots.append((cooled, 1, False))
+    elif _theta_form_applies(system):
+
+        def heated(t, y):
+            return _heating(system, y) / HEAT_CROSS - 1.0
+
+        roots.append((heated, 1, False))
     if roots:
 
         def eventsfn(t, y, ev):
-            yf = full(t, y)
-            for i, (g, _) in enumerate(roots):
-                ev[i] = g(t, yf)
+            yn = native(t, y)
+            yc = system.canonical(yn)
+            for i, (g, _, canon) in enumerate(roots):
+                ev[i] = g(t, yc if canon else yn)
 
         eventsfn.terminal = [True] * len(roots)
-        eventsfn.direction = [d for _, d in roots]
+        eventsfn.direction = [d for _, d, _ in roots]
         options.update(eventsfn=eventsfn, num_events=len(roots))
     solver = CVODE(rhs, **options)
     solver.init_step(t0, np.array(z0, dtype=float))

@@ -119,7 +119,10 @@ class EpsFromStress(_FromConstraint):
         deps[lay.gd] = -sy.eta * tm / s_e
         if lay.corot:
             deps[lay.d] = -float(st["s_d"]) / s_e
-        deps[lay.th] = -(0.5 * sy.eta * gd + sy.theta_of(y) * float(st["s_th"])) / s_e
+        theta = sy.theta_of(y)
+        deps[lay.th] = (
+            -(0.5 * sy.eta * gd + theta * float(st["s_th"])) / s_e * sy.theta_chain(theta)
+        )
         return deps
 
     def leave(self, t: float, y: np.ndarray) -> float:
@@ -157,7 +160,10 @@ class RateFromStress(_FromConstraint):
         dq[lay.e] = -float(st["s_e"]) / eta_tm
         if lay.corot:
             dq[lay.d] = -float(st["s_d"]) / eta_tm
-        dq[lay.th] = -sy.theta_of(y) * float(st["s_th"]) / eta_tm - 0.5 * float(y[self.q])
+        theta = sy.theta_of(y)
+        dq[lay.th] = (
+            -theta * float(st["s_th"]) / eta_tm - 0.5 * float(y[self.q])
+        ) * sy.theta_chain(theta)
         return dq
 
     def leave(self, t: float, y: np.ndarray) -> float:
@@ -205,6 +211,10 @@ def pick(system: UniformSystem, y: np.ndarray) -> Reduction | None:
     Quartic elasticity within 2/SWITCH of its branch's peak in ∂σ^e/∂ε (close to static yield):
     None, the full system (ε and q integrated, the constraint an invariant re-imposed at segment
     starts), because ε(σ^e) is singular there."""
+    if not system.log_theta:
+        # θ itself is carried (a start far below the heating level, `integrate._theta_form`): there
+        # q = γ̇/T_m ∝ (θ₀ + at)^(−½) is as singular as ln θ, so γ̇ comes from the constraint
+        return RateFromStress(system)
     viscous, elastic = stress_parts(system, y)
     if viscous > 2.0 * elastic:
         return RateFromStress(system)

@@ -10,7 +10,9 @@ Unknowns (indices in `Layout`):
       ε' = 2cγ̇ − gε,   ε_d' = 2γ̇ε − gε_d,   c' = −(2γ̇ε − g(½ − c)),   g = 1/τ(θ) (Eq. (9a), (11));
   small strain (Eq. (3a)): ε' = γ̇ − gε.
 * ``th`` — θ = T_m² (rate control, Eq. (8)/(41), linear in θ) or u = ln θ (stress control: T_m → 0 as the
-  material comes to rest, u' = θ'/θ = −r_m h (1 − f²γ̇²/θ) stays O(1) while γ̇/T_m stays finite).
+  material comes to rest, u' = θ'/θ = −r_m h (1 − f²γ̇²/θ) stays O(1) while γ̇/T_m stays finite);
+  `theta_form()` carries θ under stress control too, for a start far below the heating level, where
+  θ rises linearly and ln θ is singular (`tegap.uniform.integrate._theta_form`).
 * ``gd`` (stress control only) — q = γ̇/T_m, from d/dt of σ = σ^e + ηγ̇ = Σ(t):
       γ̇' = (Σ'(t) − ∂σ^e/∂ε ε' − ∂σ^e/∂ε_d ε_d' − ∂σ^e/∂θ θ')/η,   q' = γ̇'/T_m − ½ q u'.
   Carrying γ̇ (instead of evaluating (Σ − σ^e)/η) keeps its accuracy when σ^e → Σ (the bifurcation's
@@ -119,6 +121,35 @@ class UniformSystem:
         self.lay = Layout(bool(mm.corotational), bool(stress))
         self.E_scale = float(E_scale)
         self.eta = float(mm.eta)
+        # stress control carries u = ln θ; `theta_form()` carries θ itself (a start far below the
+        # drive's heating level, where ln θ is singular: `tegap.uniform.integrate`)
+        self.log_theta = self.lay.stress
+
+    def theta_form(self) -> UniformSystem:
+        """This system with θ itself in the θ slot (stress control)."""
+        other = copy.copy(self)
+        other.log_theta = False
+        return other
+
+    def native(self, y: np.ndarray) -> np.ndarray:
+        """A state in the canonical form (u = ln θ under stress control) in this system's form."""
+        if self.log_theta or not self.lay.stress:
+            return np.array(y, dtype=float)
+        out = np.array(y, dtype=float)
+        out[self.lay.th] = math.exp(min(max(float(y[self.lay.th]), U_MIN), U_MAX))
+        return out
+
+    def canonical(self, y: np.ndarray) -> np.ndarray:
+        """A state in this system's form as the canonical one (u = ln θ under stress control)."""
+        if self.log_theta or not self.lay.stress:
+            return np.array(y, dtype=float)
+        out = np.array(y, dtype=float)
+        out[self.lay.th] = math.log(max(float(y[self.lay.th]), math.exp(U_MIN)))
+        return out
+
+    def theta_chain(self, theta: float) -> float:
+        """∂(ln θ)/∂(the θ unknown): 1 for u = ln θ, 1/θ for θ."""
+        return 1.0 if self.log_theta else 1.0 / theta
 
     def on_leg(self, t_end: float) -> UniformSystem:
         """This system on an integrator leg ending at `t_end`: the drive's left limit there
@@ -130,11 +161,13 @@ class UniformSystem:
     # ------------------------------------------------------------------ decode
     def theta_of(self, y: np.ndarray) -> float:
         v = float(y[self.lay.th])
-        return math.exp(min(max(v, U_MIN), U_MAX)) if self.lay.stress else v
+        return math.exp(min(max(v, U_MIN), U_MAX)) if self.log_theta else v
 
     def sqrt_theta_of(self, y: np.ndarray) -> float:
-        """T_m = exp(u/2) in stress control."""
+        """T_m = exp(u/2) in stress control (√θ in `theta_form`)."""
         v = float(y[self.lay.th])
+        if not self.log_theta:
+            return math.sqrt(max(v, 0.0))
         return math.exp(0.5 * min(max(v, U_MIN), U_MAX))
 
     def decode(self, t: float, y: np.ndarray) -> State:
@@ -168,7 +201,7 @@ class UniformSystem:
             out[lay.e] = mm.strain_rates(s.eps, 0.0, gd, s.theta)[0]
         val, v_th, v_gd = (float(a) for a in mm.theta_local(s.theta, gd))
         theta_rate = val
-        out[lay.th] = val / s.theta if lay.stress else val
+        out[lay.th] = val / s.theta if self.log_theta else val
         inter = {"theta_rate": theta_rate, "v_th": v_th, "v_gd": v_gd}
         if lay.stress:
             st = mm.stress(s.eps, s.eps_d_raw, s.theta)
@@ -180,7 +213,7 @@ class UniformSystem:
             )
             gdd = (self.drive.rate(s.t) - sig_rate) / self.eta
             tm = math.sqrt(s.theta)
-            out[lay.gd] = gdd / tm - 0.5 * (s.gamma_dot / tm) * out[lay.th]
+            out[lay.gd] = gdd / tm - 0.5 * (s.gamma_dot / tm) * (val / s.theta)  # u' = θ'/θ
             inter["gdd"] = gdd
             inter["st"] = st
             inter["ed_rate"] = ed_rate
@@ -228,7 +261,7 @@ class UniformSystem:
         state, inter = self._state_rates(s)
         g, G = (float(a) for a in mm.inv_tau(s.theta))
         # chain factor for θ-columns: ∂θ/∂(unknown) = 1 (θ) or θ (u = ln θ)
-        dth = s.theta if lay.stress else 1.0
+        dth = s.theta if self.log_theta else 1.0
         e, th = lay.e, lay.th
         gd = s.gamma_dot
         # rows of the strain equations: columns (e, d, c, th) and ∂/∂γ̇ (column gd in stress control)
@@ -256,8 +289,8 @@ class UniformSystem:
             rows_gd[e] = float(je["e_gd"])
         val, v_th, v_gd = inter["theta_rate"], inter["v_th"], inter["v_gd"]
         if lay.stress:
-            J[th, th] = v_th - val / s.theta
-            rows_gd[th] = v_gd / s.theta
+            J[th, th] = v_th - val / s.theta if self.log_theta else v_th
+            rows_gd[th] = v_gd / s.theta if self.log_theta else v_gd
             for r, v in rows_gd.items():
                 J[r, lay.gd] = v
             self._gd_row(J, s, state, inter, dth)
@@ -273,8 +306,11 @@ class UniformSystem:
         st = inter["st"]
         s_e, s_d, s_th = float(st["s_e"]), float(st["s_d"]), float(st["s_th"])
         # θ' = θ u' in stress control: its row is θ·(row of u') + u'·∂θ/∂u on the th column
-        theta_row = s.theta * J[lay.th, :].copy()
-        theta_row[lay.th] += state[lay.th] * s.theta
+        if self.log_theta:
+            theta_row = s.theta * J[lay.th, :].copy()
+            theta_row[lay.th] += state[lay.th] * s.theta
+        else:
+            theta_row = J[lay.th, :].copy()
         row = -s_e * J[lay.e, :]
         if lay.corot:
             row -= s_d * J[lay.d, :]
@@ -311,15 +347,22 @@ class UniformSystem:
         ns, th, gd = lay.n_state, lay.th, lay.gd
         tm = math.sqrt(s.theta)
         q = s.gamma_dot / tm
+        c = self.theta_chain(s.theta)  # ∂(ln θ)/∂(θ unknown)
         J0 = J[:ns, :ns].copy()
-        # columns: ∂γ̇/∂u = ½γ̇ (q fixed), ∂γ̇/∂q = T_m
+        # columns: ∂γ̇/∂u = ½γ̇ (q fixed; ×c for the θ unknown), ∂γ̇/∂q = T_m
         Jc = J0.copy()
-        Jc[:, th] = J0[:, th] + 0.5 * s.gamma_dot * J0[:, gd]
+        Jc[:, th] = J0[:, th] + 0.5 * s.gamma_dot * c * J0[:, gd]
         Jc[:, gd] = tm * J0[:, gd]
-        # row: q' = γ̇'/T_m − ½ q u'
-        row = Jc[gd, :] / tm - 0.5 * q * Jc[th, :]
-        row[th] += -0.5 * inter["gdd"] / tm
-        row[gd] += -0.5 * state[th]
+        # row: q' = γ̇'/T_m − ½ q u', u' = θ'/θ (the θ row itself when u is the unknown)
+        if self.log_theta:
+            du, uprime = Jc[th, :], state[th]
+        else:
+            uprime = state[th] / s.theta
+            du = Jc[th, :] / s.theta
+            du[th] -= uprime / s.theta
+        row = Jc[gd, :] / tm - 0.5 * q * du
+        row[th] += -0.5 * c * inter["gdd"] / tm
+        row[gd] += -0.5 * uprime
         Jc[gd, :] = row
         J[:ns, :ns] = Jc
 
@@ -354,7 +397,7 @@ class UniformSystem:
         if lay.corot:
             y[lay.d] = eps_d
             y[lay.c] = 0.5 - eps_d if comp is None else comp
-        y[lay.th] = math.log(theta) if lay.stress else theta
+        y[lay.th] = math.log(theta) if self.log_theta else theta
         if lay.stress:
             y[lay.gd] = gamma_dot / math.sqrt(theta)
         return y

@@ -169,6 +169,18 @@ def output_times(times, t_end: float) -> np.ndarray:
     return ts[~close]
 
 
+def snap_to_breaks(t_out: np.ndarray, breaks: list[float]) -> np.ndarray:
+    """Output times within round-off of a drive breakpoint are that breakpoint (QA 10c: 12·0.3415 =
+    4.098000000000001 next to a jump at 4.098 made the gap's next IDA leg start 1 ulp before its
+    first target — an IDA flag scikit-sundae does not know, 'internal error: KeyError: -60' — and
+    the uniform core write two rows). The frame at a breakpoint holds the state after it."""
+    out = np.array(t_out, dtype=float)
+    for b in breaks:
+        near = np.abs(out - b) <= 1e-12 * max(abs(b), 1e-300)
+        out[near] = b
+    return np.unique(out)
+
+
 def segments(t_out: np.ndarray, breaks: list[float]) -> list[np.ndarray]:
     """Split the output times into integration legs that end at the breakpoints: each leg is an array
     of times starting at a breakpoint (or 0) and ending at the next one (or t_end)."""

@@ -117,3 +117,16 @@ def test_long_protocols_match_a_direct_reading_scalar_and_vectorised(rng):
         if t - lo > h and untils[i] - t > h:  # away from the breakpoints: a central difference
             fd = (_reference_value(segs, 0.3, t + h) - _reference_value(segs, 0.3, t - h)) / (2 * h)
             assert d.rate(float(t)) == pytest.approx(fd, rel=1e-5, abs=1e-6)
+
+
+def test_output_times_within_round_off_of_a_jump_are_the_jump():
+    """12·0.3415 = 4.098000000000001 next to a protocol jump at 4.098 (QA 10c): the gap's IDA leg
+    then started 1 ulp before its first target and failed with an internal error (KeyError: -60),
+    and the uniform core wrote two rows. Snapped onto the jump, one row, the state after it."""
+    from tegap.drive import snap_to_breaks
+
+    ts = snap_to_breaks(np.array([0.0, 1.0, 4.098000000000001, 5.0]), [4.098])
+    np.testing.assert_array_equal(ts, [0.0, 1.0, 4.098, 5.0])
+    legs = segments(ts, [4.098])
+    assert [float(leg[0]) for leg in legs] == [0.0, 4.098]
+    assert all(np.all(np.diff(leg) > 1e-9) for leg in legs)

@@ -291,3 +291,34 @@ def test_start_up_jump_without_inertia_starts_at_a_tight_tolerance():
     gap.solve(case_from_dict(raw), loose)
     assert tight.column("t")[-1] == pytest.approx(1.0)
     np.testing.assert_allclose(tight.column("wall_stress"), loose.column("wall_stress"), rtol=1e-6)
+
+
+def test_an_output_time_one_ulp_after_a_jump_is_the_jump_on_both_solvers():
+    """QA 10c: output time 4.098000000000001, stress jump 0.3 → 0.5 at 4.098: the gap stopped with an
+    internal error (an IDA flag scikit-sundae does not know) and no summary; the uniform core wrote
+    two rows. Now one row at the jump, with the post-jump stress, on both."""
+    from tegap import uniform
+
+    raw = {
+        "name": "ulp",
+        "material": {
+            "K": 1.0,
+            "eta": 0.1,
+            "relaxation": {"law": "constant", "tau": 1.0},
+            "meso": {"r_m": 1.0},
+        },
+        "drive": {
+            "control": "stress",
+            "protocol": [{"until": 4.098, "value": 0.3}, {"until": 6.0, "value": 0.5}],
+        },
+        "initial": {"eps_e": 0.0, "T_m": 0.4},
+        "gap": {"L": 1.0, "elements": 4},
+        "time": {"t_end": 6.0, "rtol": 1e-8, "atol": 1e-12},
+        "output": {"times": {"list": [1.0, 4.098000000000001, 5.0]}, "plots": False},
+    }
+    rg, ru = Recorder(), Recorder()
+    gap.solve(case_from_dict({**raw, "solver": "gap"}), rg)
+    uniform.solve(case_from_dict({**raw, "solver": "uniform"}), ru)
+    for rec, key in ((rg, "wall_stress"), (ru, "sigma")):
+        np.testing.assert_array_equal(rec.column("t"), [0.0, 1.0, 4.098, 5.0, 6.0])
+        assert rec.column(key)[2] == pytest.approx(0.5)

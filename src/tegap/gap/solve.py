@@ -13,7 +13,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from tegap.drive import output_times, segments
+from tegap.drive import output_times, segments, snap_to_breaks
 from tegap.errors import RunFailure
 from tegap.gap.frames import columns_for, make_frame
 from tegap.gap.initial import initial_state
@@ -30,8 +30,9 @@ Checkpoint = Callable[[float, np.ndarray, np.ndarray, dict], None]
 
 
 def _legs(case, P: GapProblem, t_start: float | None):
-    t_out = output_times(case.output.times, case.time.t_end)
-    legs = segments(t_out, P.drive.breakpoints(case.time.t_end))
+    breaks = P.drive.breakpoints(case.time.t_end)
+    t_out = snap_to_breaks(output_times(case.output.times, case.time.t_end), breaks)
+    legs = segments(t_out, breaks)
     if t_start is None:
         return t_out, legs
     kept = []

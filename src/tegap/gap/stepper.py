@@ -512,6 +512,13 @@ class Stepper:
                         raise self._fail(
                             f"floating-point error ({exc})", self._t_seen, y, yp
                         ) from exc
+                    except KeyError as exc:  # an IDA return flag scikit-sundae has no message for
+                        raise self._fail(
+                            f"IDA returned the flag {exc} (no message in scikit-sundae)",
+                            max(self._t_seen, t0),
+                            y,
+                            yp,
+                        ) from exc
                     if not res.success and not retried and float(res.t) == t0 and res.status == -3:
                         # the first step's error test failed down to h_min: the algebraic unknowns'
                         # rates (v̇, left 0 by IDA's initial condition) are what the predictor lacks

@@ -15,7 +15,7 @@ import time as _time
 
 import numpy as np
 
-from tegap.drive import DriveSignal, output_times, segments
+from tegap.drive import DriveSignal, output_times, segments, snap_to_breaks
 from tegap.errors import RunFailure
 from tegap.model import elasticity
 from tegap.model.material import MaterialModel, uniform_density_material
@@ -121,7 +121,8 @@ def solve(case, observer) -> Final:
     drive = DriveSignal.from_config(case.drive, drive_scale(case))
     system = make_system(case, drive)
     observer.start(RunMeta(case, "uniform", COLUMNS))
-    t_out = output_times(case.output.times, case.time.t_end)
+    breaks = drive.breakpoints(case.time.t_end)
+    t_out = snap_to_breaks(output_times(case.output.times, case.time.t_end), breaks)
     y = initial_state(case, system)
     budget = Budget(system, y)
     stats = Stats()
@@ -139,7 +140,7 @@ def solve(case, observer) -> Final:
     def is_out(t: float) -> bool:
         return bool(np.any(np.isclose(t_out, t, rtol=1e-12, atol=1e-300)))
 
-    legs = segments(t_out, drive.breakpoints(case.time.t_end))
+    legs = segments(t_out, breaks)
     y = _reimpose_rate(system, 0.0, y)
     t_last, last_system = 0.0, system
     extra: dict = {}

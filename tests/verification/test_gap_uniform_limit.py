@@ -322,3 +322,47 @@ def test_an_output_time_one_ulp_after_a_jump_is_the_jump_on_both_solvers():
     for rec, key in ((rg, "wall_stress"), (ru, "sigma")):
         np.testing.assert_array_equal(rec.column("t"), [0.0, 1.0, 4.098, 5.0, 6.0])
         assert rec.column(key)[2] == pytest.approx(0.5)
+
+
+def test_quartic_critical_start_is_the_rising_root_on_both_solvers():
+    """Quartic, constant τ, small strain: σ(γ̇) = K₁x − K₂x³ + ηγ̇, x = γ̇τ, rises to a peak and falls.
+    Σ = 0.4637 crosses it twice; the uniform core took the falling root (γ̇ = 0.193, beyond the yield
+    circle) and diverged after the jump, the gap the rising one (QA 10c). Both now start at the
+    rising root (closed form by bisection below the peak) and agree to the end."""
+    from scipy.optimize import brentq
+
+    from tegap import uniform
+
+    K1, K2, eta, tau, s0 = 3.532, 8.6, 0.1938, 2.95, 0.4637
+    raw = {
+        "name": "quartic-critical",
+        "material": {
+            "K": K1,
+            "eta": eta,
+            "relaxation": {"law": "constant", "tau": tau},
+            "meso": {"r_m": 0.4469},
+            "elasticity": {"law": "quartic", "K2": K2},
+        },
+        "drive": {
+            "control": "stress",
+            "initial_value": s0,
+            "protocol": [{"until": 2.921, "value": s0}, {"until": 9.634, "value": 0.8083}],
+        },
+        "initial": {"critical": True},
+        "gap": {"L": 1.0, "elements": 4},
+        "time": {"t_end": 9.634, "rtol": 1e-8, "atol": 1e-14},
+        "output": {"times": {"count": 10}, "plots": False},
+    }
+
+    def sigma(gd):
+        x = gd * tau
+        return K1 * x - K2 * x**3 + eta * gd
+
+    peak = brentq(lambda g: K1 * tau - 3 * K2 * tau**3 * g * g + eta, 0.0, 10.0)
+    gd0 = brentq(lambda g: sigma(g) - s0, 0.0, peak)
+    ru, rg = Recorder(), Recorder()
+    uniform.solve(case_from_dict({**raw, "solver": "uniform"}), ru)
+    gap.solve(case_from_dict({**raw, "solver": "gap"}), rg)
+    assert ru.column("gamma_dot")[0] == pytest.approx(gd0, rel=1e-9)
+    assert rg.column("wall_velocity")[0] / 2.0 == pytest.approx(gd0, rel=1e-9)
+    np.testing.assert_allclose(rg.column("wall_velocity") / 2.0, ru.column("gamma_dot"), rtol=1e-5)

@@ -56,7 +56,11 @@ DECADES = 24  # the scan of `critical_rate` below its upper bound
 
 
 def critical_rate(mm: MaterialModel, sigma: float) -> float:
-    """γ̇ ≥ 0 with σ(γ̇) = Σ on the flowing branch (the largest root); 0 if there is none.
+    """γ̇ ≥ 0 with σ(γ̇) = Σ on the flowing branch (the largest root where σ rises through Σ, as the
+    gap's `_stress_rate`); 0 if there is none. A root where σ falls through Σ is on a decreasing
+    branch — for quartic elasticity past the peak of σ^e, beyond the static yield circle — and no
+    stable steady state (QA 10c: the uniform core started there, γ̇ = 0.193 with ε 1.54 times the
+    yield radius, and then diverged; the gap started at the rising root, 0.0457).
 
     The scan runs over 24 decades below the bound |Σ|/η (σ^e ≥ 0 on the flow curve, so σ(γ̇) ≥ ηγ̇),
     as the gap's `_stress_rate` does: relative to the case's own scales, not to 1 in its units (a scan of
@@ -68,7 +72,7 @@ def critical_rate(mm: MaterialModel, sigma: float) -> float:
     hi = target / mm.eta if mm.eta > 0 else target / mm.K * 1e3
     grid = np.geomspace(hi * 10.0**-DECADES, hi, 10 * DECADES + 1)
     vals = np.array([critical_sigma(mm, r) - target for r in grid])
-    idx = np.flatnonzero(np.sign(vals[:-1]) != np.sign(vals[1:]))
+    idx = np.flatnonzero((vals[:-1] <= 0) & (vals[1:] > 0))
     if idx.size == 0:
         return 0.0
     i = int(idx[-1])

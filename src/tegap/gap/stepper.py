@@ -211,6 +211,7 @@ class Stepper:
         self._t_seen = -np.inf
         self.theta_min = {"value": np.inf, "t": None, "index": None}  # over the accepted steps
         self.theta_first_negative: dict | None = None  # the first step with θ beyond round-off < 0
+        self.theta_top = 0.0  # the largest θ of the accepted steps (`_mass_hint`)
         self.steps = 0
         ev = self._events
         ev.terminal = [False, False, True]
@@ -244,6 +245,7 @@ class Stepper:
                 self._t_seen = t
                 self.steps += 1
                 th = y[theta_idx]  # the lowest θ of every step (output times only decide failure)
+                self.theta_top = max(self.theta_top, float(np.max(th)))
                 i = int(np.argmin(th))
                 if th[i] < self.theta_min["value"]:
                     self.theta_min = {"value": float(th[i]), "t": float(t), "index": i}
@@ -382,7 +384,7 @@ class Stepper:
         if th[i] < -self._theta_tol(th):
             reason = f"meso-temperature θ = T_m² < 0 ({th[i]:.3g})" + self._first_negative_text(t)
             if "first below 0" not in reason:
-                reason += self._mass_hint()
+                reason += self._mass_hint(float(th[i]))
             failure = RunFailure(
                 reason,
                 t=t,
@@ -403,13 +405,15 @@ class Stepper:
         return (
             f"; θ = T_m² first below 0 ({first['value']:.3g}) at the step t = {first['t']:.6g}, "
             f"y = {first['y']:.6g}"
-        ) + self._mass_hint()
+        ) + self._mass_hint(min(first["value"], self.theta_min["value"]))
 
-    def _mass_hint(self) -> str:
+    def _mass_hint(self, dip: float) -> str:
         """With P1's consistent θ mass (`gap.theta_mass: auto` at a resolved healing length): the
         lumped one is an M-matrix and keeps θ ≥ 0 (QA 10b: two runs with θ < 0 next to a jump from
-        θ = 0 at h = 0.34–0.36ℓ ran with it, one in 1.4 s instead of failing after 74 s)."""
-        if self.P.nodal is not self.P.quad:
+        θ = 0 at h = 0.34–0.36ℓ ran with it, one in 1.4 s instead of failing after 74 s). Not for a
+        dip at round-off of the largest θ (QA 10c: −1.3e-11 in a localizing elastic solid, where the
+        mass has nothing to do with the failure)."""
+        if self.P.nodal is not self.P.quad or -dip <= 1e-6 * max(self.theta_top, 1e-300):
             return ""
         return " (the θ mass is P1's consistent one: gap.theta_mass: lumped keeps θ ≥ 0)"
 

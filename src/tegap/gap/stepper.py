@@ -412,8 +412,10 @@ class Stepper:
         lumped one is an M-matrix and keeps θ ≥ 0 (QA 10b: two runs with θ < 0 next to a jump from
         θ = 0 at h = 0.34–0.36ℓ ran with it, one in 1.4 s instead of failing after 74 s). Not for a
         dip at round-off of the largest θ (QA 10c: −1.3e-11 in a localizing elastic solid, where the
-        mass has nothing to do with the failure)."""
-        if self.P.nodal is not self.P.quad or -dip <= 1e-6 * max(self.theta_top, 1e-300):
+        mass has nothing to do with the failure; there θ ≡ 0 elsewhere, so also 1e3 θ tolerances)."""
+        a_theta = self.P.case.time.atol_theta
+        floor = 1e3 * (self.atol if a_theta is None else a_theta)  # θ ≡ 0 has no θ scale
+        if self.P.nodal is not self.P.quad or -dip <= max(1e-6 * self.theta_top, floor):
             return ""
         return " (the θ mass is P1's consistent one: gap.theta_mass: lumped keeps θ ≥ 0)"
 

@@ -16,7 +16,7 @@ from typing import Any
 from tegap import __version__, interrupt
 from tegap.config import Case, is_uniform
 from tegap.config.solver_rules import case_notes
-from tegap.errors import RunFailure
+from tegap.errors import CaseError, RunFailure
 from tegap.results import Fanout, Final, Frame, Recorder, RunMeta
 
 log = logging.getLogger(__name__)
@@ -155,6 +155,9 @@ def run_case(
     except KeyboardInterrupt:
         observer.fail(RunFailure("interrupted by the user", kind="interrupted"))
         raise
+    except CaseError as exc:  # bad input only the solver sees (no critical state to start in)
+        writer.discard()
+        raise exc.with_file(case.source or "<case>") from None
     stats = dict(final.stats)
     stats.setdefault("wall_time_s", time.perf_counter() - t0)
     final = Final(final.final, final.energy, stats, final.extra)
@@ -218,7 +221,6 @@ def _gap_restart_kwargs(case: Case, out: Path, resume: bool, before=None) -> dic
     The checkpoint (state, ẏ and the case's hash) is written at every output time; after writing it the
     run stops if SIGINT/SIGTERM arrived (`tegap.interrupt`), so `--resume` continues from exactly there.
     """
-    from tegap.errors import CaseError
     from tegap.io.checkpoint import read_checkpoint, write_checkpoint
 
     path = out / "checkpoint.npz"

@@ -522,3 +522,26 @@ def test_a_transient_flow_curve_from_theta_zero_with_t1_is_noted():
     assert any("fixed point of Eq. (41)" in n for n in case_notes(case_from_dict(raw)))
     raw["flow_curve"] = {"method": "steady", "rates": {"list": [0.1, 1.0]}}
     assert not any("fixed point of Eq. (41)" in n for n in case_notes(case_from_dict(raw)))
+
+
+def test_a_case_refused_by_the_solver_names_its_file_and_leaves_no_run_folder(tmp_path):
+    """`initial.critical` under a stress above static yield with no flowing steady state is refused
+    inside the solver (check cannot see it). The message said '<case>' and the run folder kept a
+    case.yaml and an empty history.csv (QA 10c); now it names the file and nothing is left."""
+    from tegap.config import load_case
+    from tegap.errors import CaseError
+    from tegap.run import run_case
+
+    path = tmp_path / "above.yaml"
+    path.write_text(
+        "name: above\nsolver: uniform\n"
+        "material: {K: 1.0, eta: 0.01, relaxation: {law: constant, tau: 1.0}, meso: {r_m: 1.0},\n"
+        "  elasticity: {law: quartic, K2: 2.0}}\n"
+        "drive: {control: stress, value: 0.5, initial_value: 0.5}\n"
+        "initial: {critical: true}\ntime: {t_end: 1.0}\noutput: {plots: false}\n"
+    )
+    out = tmp_path / "out"
+    with pytest.raises(CaseError) as err:
+        run_case(load_case(path), out, quiet=True)
+    assert str(path) in str(err.value) and "initial.critical" in str(err.value)
+    assert not out.exists()

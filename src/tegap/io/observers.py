@@ -85,6 +85,21 @@ class OutputObserver:
         self._history: HistoryWriter | None = None
         self._vtu: VtuSeriesWriter | None = None
         self._case_written = False
+        self._made_dir = not self.out_dir.exists()
+
+    def discard(self) -> None:
+        """Remove what this run wrote (a case refused once the solver looked at it: no half-written
+        run folder is left, and a folder this run created goes too). Not for a resumed run."""
+        if self.resume:
+            return
+        d = self.out_dir
+        for path in [self.case_path, self.history_path, d / SUMMARY_NAME, d / "profiles.pvd"]:
+            if path.is_file():
+                path.unlink()
+        for path in d.glob("profiles_*.vtu") if d.is_dir() else []:
+            path.unlink()
+        if self._made_dir and d.is_dir() and not any(d.iterdir()):
+            d.rmdir()
 
     # ------------------------------------------------------------------------------ paths
     @property

@@ -105,16 +105,24 @@ def _cmd_list() -> int:
 
 def _cmd_check(args: argparse.Namespace) -> int:
     from tegap.config import dump_case, load_case
-    from tegap.run import choose_solver
+    from tegap.run import choose_solver, preflight
 
     case = load_case(args.case, args.set)
     n_points = None
+    start_notes: list[str] = []
     if case.sweep is not None:  # every point is validated, as `run` does before starting any
         from tegap.config.load import read_yaml
         from tegap.sweep import sweep_points
 
         raw = read_yaml(args.case)
-        n_points = len(sweep_points(case, raw, args.set, source=args.case))
+        points = sweep_points(case, raw, args.set, source=args.case)
+        n_points = len(points)
+        start_notes = _sweep_start_notes(points)
+    else:  # what the run's start refuses or meets (exit 2 as `run` would, before it writes anything)
+        try:
+            start_notes = preflight(case)
+        except CaseError as exc:
+            raise exc.with_file(case.source or args.case) from None
     sys.stdout.write(dump_case(case, __version__))
     kind = choose_solver(case)
     sys.stdout.write(f"# solver chosen: {kind}\n")
@@ -129,7 +137,7 @@ def _cmd_check(args: argparse.Namespace) -> int:
         )
     from tegap.config.solver_rules import case_notes
 
-    for note in case_notes(case):
+    for note in case_notes(case) + start_notes:
         sys.stdout.write(f"# note: {note}\n")
     if case.drive.control == "rate":
         what = "wall velocity V" if case.gap is not None else "shear rate γ̇ (V = 2γ̇L in a gap)"
@@ -143,6 +151,21 @@ def _cmd_check(args: argparse.Namespace) -> int:
             "fixed when ω is changed or swept (drop it to keep it derived)\n"
         )
     return 0
+
+
+def _sweep_start_notes(points) -> list[str]:
+    """`preflight` of every sweep point: a point a run would refuse at its start fails alone (the
+    sweep goes on), so it is a note here, as a start outside the yield circle is."""
+    from tegap.run import preflight
+
+    notes = []
+    for point in points:
+        label = f"point {point.index} (" + ", ".join(f"{k}={v}" for k, v in point.values) + ")"
+        try:
+            notes += [f"{label}: {note}" for note in preflight(point.case())]
+        except CaseError as exc:
+            notes.append(f"{label} fails at its start: {exc}")
+    return notes
 
 
 def _check_out_dir(out: str) -> None:
@@ -230,7 +253,9 @@ def _cmd_run(
         plots=False if args.no_plots else None,
     )
     if not args.quiet:
-        print(f"{case.name}: {summary.get('status', 'ok')} → {out}")
+        stop = summary.get("static_yield") if summary.get("stopped") == "static_yield" else None
+        how = f", stopped at static yield (Eq. (18)) at t = {stop['t']:.6g}" if stop else ""
+        print(f"{case.name}: {summary.get('status', 'ok')}{how} → {out}")
     return 0
 
 

@@ -83,6 +83,33 @@ class Progress:
         self._close()
 
 
+def preflight(case: Case) -> list[str]:
+    """Notes on the run's start, found without running it (`tegap check`), and the CaseError a run
+    would raise there: a critical start under a stress no steady state exists for. A start outside the
+    quartic energy's yield circle (Eq. (18)) gets a note: the run reports static yield at t = 0.
+    Only where a start can meet either (a quartic energy, or a critical start under stress control):
+    a gap problem is built for it."""
+    kind = choose_solver(case)
+    quartic = case.material.elasticity.law == "quartic"
+    stress_critical = case.initial.critical and case.drive.control == "stress"
+    if kind == "flow_curve" or not (quartic or stress_critical):
+        return []
+    if kind == "uniform":
+        from tegap.uniform.core import preflight as start_check
+    else:
+        from tegap.gap.solve import preflight as start_check
+    found = start_check(case)
+    if found is None:
+        return []
+    where = f" at y = {found['y']:.4g}" if found.get("y") is not None else ""
+    return [
+        f"the start lies outside the yield circle of the quartic energy (r = {found['radius']:.4g} "
+        f"r_Y{where}, Eq. (18)): elasticity is lost there, and the run reports static_yield at "
+        "t = 0 and stops (a critical start takes the steady state inside the circle when there is "
+        "one, else rest)"
+    ]
+
+
 def _solver_fn(kind: str):
     if kind == "flow_curve":
         from tegap.uniform import flow_curve

@@ -4,7 +4,7 @@
 starts each point in the steady state of the drive before t = 0 (`drive.initial_value`, else the
 constant value; as the uniform core): rate control γ̇₀ = V(0⁻)/(2L), T_m = f|γ̇₀|,
 ε from Eq. (5) (co-rotational) or ε = γ̇₀τ (small strain); stress control takes the largest γ̇₀ with
-K(ρ₂)ε^c(γ̇₀) + ηγ̇₀ = Σ(0⁻) (the fluid branch). `perturbation` adds seeded uniform noise in
+K(ρ₂)ε^c(γ̇₀) + ηγ̇₀ = Σ(0⁻) rising through Σ inside the yield circle (the fluid branch), else rest. `perturbation` adds seeded uniform noise in
 [−a, a] (× the value when relative) to T_m, ε or v (np.random.default_rng(seed): reproducible).
 v starts homogeneous, v = 2γ̇ᵢy, with γ̇ᵢ from the drive *before* t = 0 (`drive.initial_value`, else
 the constant value): a wall that starts from rest needs a protocol or `initial_value: 0`.
@@ -12,14 +12,13 @@ the constant value): a wall that starts from rest needs a protocol or `initial_v
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 
-from tegap.errors import CaseError
 from tegap.gap import density, profiles
 from tegap.gap.problem import GapProblem
-from tegap.model import relaxation, strain
+from tegap.gap.residual import point_fields
+from tegap.model import elasticity
+from tegap.model import steady as model_steady
 
 
 def _dof_positions(P: GapProblem, basis, owner_inward: bool) -> np.ndarray:
@@ -39,84 +38,22 @@ def _scales_at(P: GapProblem, y: np.ndarray):
 
 
 def _critical(P: GapProblem, y: np.ndarray, gd0: float | None, sigma0: float | None):
-    """(ε, ε_d, θ, γ̇) of the critical state at positions y."""
+    """(ε, ε_d, θ, γ̇) of the critical state at positions y: at the rate γ̇₀, or the state the stress
+    Σ₀ holds (`tegap.model.steady.stress_start`, as the uniform core: the largest rising root inside
+    the yield circle, else rest). The law without the gap's θ_reg smoothing (`exact_relaxation`)."""
     m = P.model
-    f = m.material.meso.f
     sc = _scales_at(P, y)
-
-    # the law without the gap's θ_reg smoothing: below θ ≈ θ_reg it acts like n = 2 and makes a
-    # spurious low-rate flowing branch (Σ = 9.5 < Kε^c = 10 "flowed" at γ̇ ~ 1e-9 with ε ~ 1e16)
-    exact = dataclasses.replace(m.material.relaxation, theta_reg=1e-100)  # derivative finite
-
-    def state(gd):
-        th = (f * gd) ** 2
-        g, _ = relaxation.rate(th, exact, sc.lam, derivative=False)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            x = np.where(g > 0, gd / np.where(g > 0, g, 1.0), 0.0)
-        if m.corotational:
-            e, ed = strain.critical_state(x)
-        else:
-            e, ed = x, np.zeros_like(x)
-        return e, ed, th
-
     if gd0 is not None:
         gd = np.full(y.shape, gd0)
-    else:
-        gd = _stress_rate(P, sc, sigma0, state)
-    e, ed, th = state(gd)
-    if sigma0 is not None and sigma0 != 0.0:
-        # no flowing root (Σ below the flow curve's minimum there): the state at rest holding Σ
-        rest = gd == 0.0
-        if np.any(rest):
-            e_rest = m.resting_strain(sigma0, sc.K)
-            e_rest = np.broadcast_to(e_rest, e.shape)
-            if not np.all(np.isfinite(e_rest[rest])):
-                raise CaseError(
-                    f"initial.critical under a stress {sigma0:g}: no flowing steady state, and no "
-                    "state at rest holds it (above the static yield stress, Eq. (18))",
-                    path="initial.critical",
-                    value=True,
-                    has_value=True,
-                    allowed="a drive before t = 0 (drive.initial_value) a steady state exists for",
-                )
-            e = np.where(rest, e_rest, e)
-            ed = np.where(rest, 0.0, ed)
+        e, ed, th = model_steady.critical_strains(m, gd, sc.lam)
+        return e, ed, th, gd
+    start = model_steady.stress_start(m, sigma0, sc.K, sc.lam)
+    gd = np.broadcast_to(start.gamma_dot, y.shape)
+    e, ed, th = model_steady.critical_strains(m, gd, sc.lam)
+    rest = np.broadcast_to(start.at_rest, y.shape)
+    e = np.where(rest, np.broadcast_to(start.eps_rest, y.shape), e)
+    ed = np.where(rest, 0.0, ed)
     return e, ed, th, gd
-
-
-def _stress_rate(P, sc, sigma0, state) -> np.ndarray:
-    """Largest γ̇ ≥ 0 with Kε^c(γ̇) + ηγ̇ = Σ at every point (grid scan, then bisection)."""
-    m = P.model
-    if sigma0 == 0.0:  # no stress before t = 0: the critical state is rest (ε = 0, T_m = 0)
-        return np.zeros(sc.K.shape)
-    # 24 decades below the bound |Σ|/η (σ^e ≥ 0 on the flow curve), as the uniform core's
-    # `critical_rate` (10 decades missed a creep 12 decades below it, QA 9a); without η (ρ > 0) no bound:
-    # 24 decades either side of the meso rate r_m (Σ/K·1e3 was a strain taken for a rate: in hours the
-    # flowing state was missed, QA 9a)
-    if m.eta > 0:
-        top = abs(sigma0) / m.eta
-        grid = np.geomspace(top * 1e-24, top, 481)
-    else:
-        r_m = float(m.material.meso.r_m)
-        grid = np.geomspace(r_m * 1e-12, r_m * 1e12, 481)
-    # positive rates only: at γ̇ = 0 the state is at rest (any Σ below Kε^c holds), and F's jump there
-    # is no root — without one the point has no flowing branch and stays at rest (γ̇ = 0)
-
-    def F(gd):
-        e, ed, th = state(gd)
-        return m.stress(e, ed, th, sc.K)["sig"] + m.eta * gd - abs(sigma0)
-
-    vals = np.array([F(np.full(sc.K.shape, gv)) for gv in grid])  # (ngrid, npts)
-    sgn = np.sign(vals)
-    change = (sgn[:-1] <= 0) & (sgn[1:] > 0)
-    idx = np.where(change.any(axis=0), change.shape[0] - 1 - np.argmax(change[::-1], axis=0), 0)
-    lo, hi = grid[idx], grid[idx + 1]
-    for _ in range(60):
-        mid = 0.5 * (lo + hi)
-        neg = F(mid) <= 0
-        lo, hi = np.where(neg, mid, lo), np.where(neg, hi, mid)
-    gd = np.where(change.any(axis=0), 0.5 * (lo + hi), 0.0)
-    return np.sign(sigma0) * gd
 
 
 def initial_state(P: GapProblem) -> np.ndarray:
@@ -190,3 +127,20 @@ def initial_state(P: GapProblem) -> np.ndarray:
     if P.mobile:  # cumulative mass of the initial ρ₂ profile (tegap.gap.density)
         y[lay.Q] = density.initial_Q(P)
     return y
+
+
+def yield_point(P: GapProblem, y: np.ndarray) -> tuple:
+    """(lowest yield margin 1 − (ε² + ε_d²)/(K₁/3K₂) (Eq. (18)), its point set, fields there, index)
+    over the quadrature points and, at P2, the element ends: a DG P1 strain is largest at an element's
+    end, which no Gauss point sees (QA 10b: 51 P2 elements passed the yield circle by 1.1 % at the wall
+    without the static-yield stop; 102 stopped). P1's strain is constant in an element."""
+    best = None
+    order = getattr(P.case.gap, "order", 1)
+    for ps in (P.quad,) if order == 1 else (P.quad, P.ends):
+        sq = P.scales(ps, y)
+        f = point_fields(P, ps, sq, y)
+        m = elasticity.yield_margin(f["e"], f["ed"], P.model.K * sq.K, P.model.quartic_K2)
+        i = int(np.argmin(m))
+        if best is None or m[i] < best[0]:
+            best = (float(m[i]), ps, f, i)
+    return best

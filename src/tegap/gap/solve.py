@@ -9,6 +9,7 @@ on 0 ≤ y ≤ L, rate control v(L) = V(t) or stress control σ(L) = Σ(t) (MODE
 from __future__ import annotations
 
 import logging
+import math
 from collections.abc import Callable
 
 import numpy as np
@@ -143,6 +144,23 @@ def run_problem(
         },
     }
     return Final(final=final, energy=energy, stats=stats, extra=extra), out
+
+
+def preflight(case) -> dict | None:
+    """The run's start without running it (`tegap check`): raises the CaseError of `initial_state`
+    (a critical start no steady state exists for); returns {"radius": r/r_Y, "y": where} at the point
+    farthest outside the yield circle (Eq. (18)), where the run reports static yield at t = 0, else
+    None. Builds the problem (mesh and operators), but no Jacobian plan and no IDA."""
+    from tegap.gap.initial import yield_point
+
+    P = build_problem(case)
+    y = initial_state(P)
+    if P.model.quartic_K2 is None:
+        return None
+    margin, ps, _, i = yield_point(P, y)
+    if not margin < 0:
+        return None
+    return {"radius": math.sqrt(1.0 - margin), "y": float(ps.y[i])}
 
 
 def solve(

@@ -25,10 +25,10 @@ from sksundae.ida import IDA
 
 from tegap.errors import RunFailure
 from tegap.gap import density
+from tegap.gap.initial import yield_point
 from tegap.gap.newton import BandNewton
 from tegap.gap.problem import GapProblem, no_flow_rate
-from tegap.gap.residual import FieldError, Residual, point_fields
-from tegap.model import elasticity
+from tegap.gap.residual import FieldError, Residual
 
 log = logging.getLogger(__name__)
 
@@ -267,22 +267,24 @@ class Stepper:
 
         return events
 
+    def _static_yield(self, t: float, y: np.ndarray) -> dict:
+        """The `static_yield` record (the uniform core's keys, plus where in the gap) at the point
+        of lowest yield margin, Eq. (18)."""
+        _, ps, f, i = self._yield_point(y)
+        sig_e = float(f["st"]["sig"][i])
+        log.info("static yield (Eq. (18)) at t = %.6g, y = %.6g", t, ps.y[i])
+        return {
+            "t": t,
+            "y": float(ps.y[i]),
+            "sigma": sig_e + self.P.model.eta * float(f["gd"][i]),
+            "sigma_e": sig_e,
+            "eps_e": float(f["e"][i]),
+            "eps_d": float(f["ed"][i]),
+            "gamma_dot": float(f["gd"][i]),
+        }
+
     def _yield_point(self, y: np.ndarray) -> tuple:
-        """(lowest yield margin, its point set, fields there, index) over the quadrature points and,
-        at P2, the element ends: a DG P1 strain is largest at an element's end, which no Gauss point
-        sees (QA 10b: 51 P2 elements passed the yield circle by 1.1 % at the wall without the
-        static-yield stop; 102 stopped). P1's strain is constant in an element."""
-        P = self.P
-        best = None
-        order = getattr(P.case.gap, "order", 1)
-        for ps in (P.quad,) if order == 1 else (P.quad, P.ends):
-            sq = P.scales(ps, y)
-            f = point_fields(P, ps, sq, y)
-            m = elasticity.yield_margin(f["e"], f["ed"], P.model.K * sq.K, P.model.quartic_K2)
-            i = int(np.argmin(m))
-            if best is None or m[i] < best[0]:
-                best = (float(m[i]), ps, f, i)
-        return best
+        return yield_point(self.P, y)
 
     @property
     def _events(self):
@@ -498,6 +500,12 @@ class Stepper:
             if (first and k == 0) or (k > 0 and is_out(t0)):
                 self._check_theta(t0, y)
                 emit(t0, y, yp)
+            if first and k == 0 and self.quartic and self._yield_point(y)[0] < 0:
+                # a start outside the yield circle (a critical start whose only steady state lies
+                # there, or given values): elasticity is lost at t = 0 (the root fires on crossing)
+                out.static_yield = self._static_yield(t0, y)
+                out.t, out.y, out.yp = t0, y, yp
+                return self._finish(out, nfev, njev, t0_wall)
             t_end_leg = float(leg[-1])
             y_start, yp_start, retried = y, yp, False
             t_ok = t0  # the latest time IDA returned from
@@ -560,18 +568,7 @@ class Stepper:
                             out.events.append({"event": f"band_{kind}_{wall}_wall", "t": te})
                             log.info("band edge %s the %s wall at t = %.6g", kind, wall, te)
                     if which[2] != 0:
-                        _, ps, f, i = self._yield_point(y)
-                        sig_e = float(f["st"]["sig"][i])
-                        out.static_yield = {  # the uniform core's keys, plus where in the gap
-                            "t": te,
-                            "y": float(ps.y[i]),
-                            "sigma": sig_e + P.model.eta * float(f["gd"][i]),
-                            "sigma_e": sig_e,
-                            "eps_e": float(f["e"][i]),
-                            "eps_d": float(f["ed"][i]),
-                            "gamma_dot": float(f["gd"][i]),
-                        }
-                        log.info("static yield (Eq. (18)) at t = %.6g, y = %.6g", te, ps.y[i])
+                        out.static_yield = self._static_yield(te, y)
                         emit(te, y, yp)
                         out.t, out.y, out.yp = te, y, yp
                         nfev += res.nfev

@@ -18,6 +18,7 @@ import numpy as np
 from tegap.drive import DriveSignal, output_times, segments, snap_to_breaks
 from tegap.errors import RunFailure
 from tegap.model import elasticity
+from tegap.model import steady as model_steady
 from tegap.model.material import MaterialModel, uniform_density_material
 from tegap.results import UNIFORM_COLUMNS, UNIFORM_EXTRA, Final, Frame, RunMeta
 from tegap.sundials_output import captured
@@ -107,12 +108,42 @@ def _yield_event(system: UniformSystem, case):
     return margin
 
 
+def _static_yield(system: UniformSystem, t: float, y: np.ndarray) -> dict:
+    """The `static_yield` record of a state on (or beyond) the yield circle, Eq. (18)."""
+    s = system.decode(t, y)
+    sig_e = system.sigma_e(s)[0]
+    sigma = s.sigma_drive if s.sigma_drive is not None else sig_e + system.eta * s.gamma_dot
+    log.info("static yield at t = %.6g, sigma = %.6g", t, sigma)
+    return {
+        "t": t,
+        "sigma": float(sigma),
+        "sigma_e": sig_e,
+        "eps_e": s.eps,
+        "eps_d": s.eps_d,
+        "gamma_dot": s.gamma_dot,
+    }
+
+
 def drive_scale(case) -> float:
     """γ̇ per unit of `drive.value`: 1, except under rate control in a case with a `gap:` section, whose
     value is the wall velocity V = 2γ̇L (MODEL.md §1): then 1/(2L). Stress is Σ either way."""
     if case.gap is not None and case.drive.control == "rate":
         return 1.0 / (2.0 * case.gap.L)
     return 1.0
+
+
+def preflight(case) -> dict | None:
+    """The run's start without running it (`tegap check`): raises the CaseError of `initial_state`
+    (a critical start no steady state exists for); returns {"radius": r/r_Y} when the start lies
+    outside the yield circle (Eq. (18)), where the run reports static yield at t = 0, else None."""
+    drive = DriveSignal.from_config(case.drive, drive_scale(case))
+    system = make_system(case, drive)
+    y = initial_state(case, system)
+    if _yield_event(system, case) is None:
+        return None
+    s = system.decode(0.0, y)
+    r = float(model_steady.start_outside_yield(system.mm, s.eps, s.eps_d_raw, s.theta))
+    return {"radius": r} if math.isfinite(r) else None
 
 
 def solve(case, observer) -> Final:
@@ -146,6 +177,11 @@ def solve(case, observer) -> Final:
     extra: dict = {}
     try:
         emit(0.0, y)
+        if event_fn is not None and event_fn(0.0, y) < 0:
+            # a start outside the yield circle (a critical start whose only steady state lies there,
+            # or given values): elasticity is lost at t = 0 (the event fires only on crossing it)
+            extra["static_yield"] = _static_yield(system, 0.0, y)
+            legs = []
         for k, leg in enumerate(legs):
             y = _reimpose_rate(system, float(leg[0]), y)
             if k > 0 and is_out(float(leg[0])):
@@ -172,20 +208,7 @@ def solve(case, observer) -> Final:
                 )
             y, t_last, last_system = res.y_end, res.t_end, leg_system
             if res.event is not None:
-                s = leg_system.decode(t_last, y)
-                sig_e = leg_system.sigma_e(s)[0]
-                sigma = (
-                    s.sigma_drive if s.sigma_drive is not None else sig_e + system.eta * s.gamma_dot
-                )
-                extra["static_yield"] = {
-                    "t": t_last,
-                    "sigma": float(sigma),
-                    "sigma_e": sig_e,
-                    "eps_e": s.eps,
-                    "eps_d": s.eps_d,
-                    "gamma_dot": s.gamma_dot,
-                }
-                log.info("static yield at t = %.6g, sigma = %.6g", t_last, sigma)
+                extra["static_yield"] = _static_yield(leg_system, t_last, y)
                 emit(t_last, y, leg_system)
                 break
     except RunFailure as failure:  # a failure or an interruption: the counters so far (QA 9b)

@@ -4,18 +4,15 @@ The critical state at rate γ̇ (Eq. (5)): θ = f²γ̇² (Eq. (8) at rest), x =
 law, and (co-rotational) ε = x/(1+4x²), ε_d = 2x²/(1+4x²) — or ε = x in small strain (Eq. (3a)).
 `steady_state` polishes it by Newton on F(y) = 0 with the analytic Jacobian of `UniformSystem`
 (rate control), accepting a step only while the scaled residual decreases (the closed form is usually
-already at round-off). Stress control (`critical_rate`) inverts σ(γ̇) = σ^e(ε^c(γ̇)) + ηγ̇ = Σ on the
-flowing branch (largest root).
+already at round-off). Stress control takes the steady state Σ holds from `tegap.model.steady.stress_start`
+(the largest rising root of σ(γ̇) = σ^e(ε^c(γ̇)) + ηγ̇ = Σ inside the yield circle, else rest), as the gap.
 """
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
-from scipy.optimize import brentq
 
-from tegap.errors import CaseError
+from tegap.model import steady as model_steady
 from tegap.model import strain as strain_law
 from tegap.model.material import MaterialModel
 
@@ -44,42 +41,6 @@ def critical_strains(mm: MaterialModel, gamma_dot: float) -> tuple[float, float,
         e, ed = strain_law.critical_state(x)
         return float(e), float(ed), theta, 0.5 / (1.0 + 4.0 * x * x)
     return x, 0.0, theta, 0.5
-
-
-def critical_sigma(mm: MaterialModel, gamma_dot: float) -> float:
-    """Steady stress σ = σ^e(ε^c) + ηγ̇ on the critical state (the flow curve, U2)."""
-    e, ed, th, _ = critical_strains(mm, gamma_dot)
-    return float(mm.stress(e, ed, th)["sig"]) + mm.eta * gamma_dot
-
-
-DECADES = 24  # the scan of `critical_rate` below its upper bound
-
-
-def critical_rate(mm: MaterialModel, sigma: float) -> float:
-    """γ̇ ≥ 0 with σ(γ̇) = Σ on the flowing branch (the largest root where σ rises through Σ, as the
-    gap's `_stress_rate`); 0 if there is none. A root where σ falls through Σ is on a decreasing
-    branch — for quartic elasticity past the peak of σ^e, beyond the static yield circle — and no
-    stable steady state (QA 10c: the uniform core started there, γ̇ = 0.193 with ε 1.54 times the
-    yield radius, and then diverged; the gap started at the rising root, 0.0457).
-
-    The scan runs over 24 decades below the bound |Σ|/η (σ^e ≥ 0 on the flow curve, so σ(γ̇) ≥ ηγ̇),
-    as the gap's `_stress_rate` does: relative to the case's own scales, not to 1 in its units (a scan of
-    γ̇ ∈ [1e-12, 1e12] missed a creep at 1e-10 /s written in ms and started it at rest, QA 8a)."""
-    if sigma == 0.0:
-        return 0.0
-    sgn = math.copysign(1.0, sigma)
-    target = abs(sigma)
-    hi = target / mm.eta if mm.eta > 0 else target / mm.K * 1e3
-    grid = np.geomspace(hi * 10.0**-DECADES, hi, 10 * DECADES + 1)
-    vals = np.array([critical_sigma(mm, r) - target for r in grid])
-    idx = np.flatnonzero((vals[:-1] <= 0) & (vals[1:] > 0))
-    if idx.size == 0:
-        return 0.0
-    i = int(idx[-1])
-    root = brentq(
-        lambda r: critical_sigma(mm, r) - target, grid[i], grid[i + 1], xtol=1e-300, rtol=1e-15
-    )
-    return sgn * root
 
 
 def steady_state(system, gamma_dot: float, iters: int = 6) -> tuple[np.ndarray, float]:
@@ -117,21 +78,6 @@ def steady_state(system, gamma_dot: float, iters: int = 6) -> tuple[np.ndarray, 
     return y, r
 
 
-def _at_rest(mm: MaterialModel, sigma: float) -> float:
-    """ε of the state at rest under Σ (no flowing steady state: Σ below the flow curve's minimum)."""
-    e = float(mm.resting_strain(sigma))
-    if not math.isfinite(e):
-        raise CaseError(
-            f"initial.critical under a stress {sigma:g}: no flowing steady state, and no state at "
-            "rest holds it (above the static yield stress of the quartic energy, Eq. (18))",
-            path="initial.critical",
-            value=True,
-            has_value=True,
-            allowed="a drive before t = 0 (drive.initial_value) a steady state exists for",
-        )
-    return e
-
-
 def initial_state(case, system) -> np.ndarray:
     """y(0): `initial.critical` → the steady state of the drive before t = 0 (Eq. (5), θ = f²γ̇²);
     otherwise the given ε, ε_d, T_m. Stress control: γ̇ is set by the caller from Σ(0⁺)."""
@@ -139,10 +85,11 @@ def initial_state(case, system) -> np.ndarray:
     ini = case.initial
     if ini.critical:
         before = float(system.drive.before)
-        gd = critical_rate(mm, before) if system.lay.stress else before
+        start = model_steady.stress_start(mm, before) if system.lay.stress else None
+        gd = float(start.gamma_dot) if start is not None else before
         e, ed, th, comp = critical_strains(mm, gd)
-        if system.lay.stress and gd == 0.0 and before != 0.0:
-            e, ed, th, comp = _at_rest(mm, before), 0.0, 0.0, None
+        if start is not None and bool(start.at_rest) and before != 0.0:
+            e, ed, th, comp = float(start.eps_rest), 0.0, 0.0, None
     else:
         e, ed, tm = _num(ini.eps_e), _num(ini.eps_d), _num(ini.T_m)
         th = tm * tm

@@ -183,6 +183,22 @@ BAD = [
         "initial.T_m.y2",
         "y1 < y2",
     ),
+    (
+        "table y not increasing: the index and both neighbours",
+        GAP,
+        "initial.T_m",
+        {"type": "table", "y": [0, 50, 40, 100], "value": [1, 0.5, 0.2, 0]},
+        "initial.T_m.y[2]",
+        "y[2] = 40 follows y[1] = 50",
+    ),
+    (
+        "table lengths: both counted",
+        GAP,
+        "initial.T_m",
+        {"type": "table", "y": [0, 50, 100], "value": [1, 0.5]},
+        "initial.T_m.value",
+        "3 y and 2 values given",
+    ),
     ("rtol ≥ 1", BASE, "time.rtol", 2.0, "time.rtol", "< 1"),
     (
         "output list after t_end",

@@ -77,14 +77,20 @@ def _check_profile(p: s.Profile, path: str) -> None:
     if p.type == "table":
         if len(p.y) != len(p.values) or len(p.y) < 2:
             raise CaseError(
-                "table needs y and value lists of the same length (≥ 2)", path=_j(path, "value")
+                "table needs y and value lists of the same length (≥ 2): "
+                f"{len(p.y)} y and {len(p.values)} values given",
+                path=_j(path, "value"),
             )
-        if any(b <= a for a, b in zip(p.y, p.y[1:])):
+        bad = [i for i in range(1, len(p.y)) if p.y[i] <= p.y[i - 1]]
+        if bad:
+            i = bad[0]
             raise CaseError(
-                "table positions y must increase",
-                path=_j(path, "y"),
-                value=list(p.y),
+                f"table positions y must increase: y[{i}] = {p.y[i]:g} follows "
+                f"y[{i - 1}] = {p.y[i - 1]:g} (indices from 0)",
+                path=_j(path, f"y[{i}]"),
+                value=p.y[i],
                 has_value=True,
+                allowed=f"> {p.y[i - 1]:g}",
             )
 
 

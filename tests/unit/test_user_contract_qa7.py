@@ -545,3 +545,58 @@ def test_a_case_refused_by_the_solver_names_its_file_and_leaves_no_run_folder(tm
         run_case(load_case(path), out, quiet=True)
     assert str(path) in str(err.value) and "initial.critical" in str(err.value)
     assert not out.exists()
+
+
+@pytest.mark.parametrize(("slope", "zero"), [(2.0, "0.5, below"), (-0.5, "3, above"), (1.0, None)])
+def test_a_linear_density_law_whose_zero_a_mobile_density_can_reach_gets_a_note(slope, zero):
+    """K(ρ₂) = K(1 + slope(ρ₂ − 1)) is checked > 0 on the initial profile's levels only; a mobile ρ₂
+    moves (the shipped density-band case demixes from [0.7, 1.3]), so a zero at ρ₂* = 1 − 1/slope > 0
+    outside the levels is named (slope 1: the zero is ρ₂ = 0 itself, never passed)."""
+    from tegap.config import load_case
+    from tegap.config.solver_rules import case_notes
+
+    case = load_case(
+        "cases/gap/density-band.yaml", [f"material.density.K.slope={slope}", "sweep=null"]
+    )
+    found = [n for n in case_notes(case) if n.startswith("material.density.K:")]
+    if zero is None:
+        assert found == []
+    else:
+        assert len(found) == 1 and f"is 0 at ρ₂ = {zero} the initial levels [0.7, 1.3]" in found[0]
+
+
+@pytest.mark.parametrize(
+    ("D", "profile", "noted"),
+    [
+        (0.0, {"type": "band", "y1": 2.5, "y2": 5.0, "inside": 0.0, "outside": 1.0}, True),
+        (0.0, {"type": "step", "y0": 5.0, "left": 0.0, "right": 1.0}, True),
+        (1.0, {"type": "band", "y1": 2.5, "y2": 5.0, "inside": 0.0, "outside": 1.0}, False),
+        (0.0, {"type": "tanh", "y0": 5.0, "left": 0.0, "right": 1.0, "width": 1.0}, False),
+    ],
+)
+def test_local_theta_across_a_material_contrast_gets_a_note(D, profile, noted):
+    """QA 11a: with D = 0 the continuous θ carries the heating across a λ band's edge and the wall
+    velocity converges at O(h) (+8.5 / 4.3 / 2.1 % at 40 / 80 / 160 elements); `check` says so."""
+    from tegap.config import case_from_dict
+    from tegap.config.solver_rules import case_notes
+
+    raw = {
+        "name": "contrast",
+        "material": {
+            "K": 2.0,
+            "eta": 0.02,
+            "relaxation": {"law": "power", "n": 1.5, "lambda": 12.0},
+            "meso": {"r_m": 1.0, "D": D, "f": 1.0},
+            "density": {
+                "mode": "frozen",
+                "profile": profile,
+                "lambda1": {"law": "table", "values": {0.0: 24.0, 1.0: 12.0}},
+            },
+        },
+        "gap": {"L": 10.0, "elements": 40},
+        "drive": {"control": "stress", "value": 0.12},
+        "initial": {"T_m": 0.5},
+        "time": {"t_end": 1.0},
+    }
+    notes = [n for n in case_notes(case_from_dict(raw)) if "first-order mesh error" in n]
+    assert len(notes) == (1 if noted else 0)

@@ -197,21 +197,9 @@ def _profile_positions(p: s.Profile) -> list[tuple[str, float]]:
     return out
 
 
-_PROFILE_VALUE_KEYS = ("value", "left", "right", "inside", "outside")
-
-
-def _profile_values(p: s.Profile) -> list[tuple[str, float]]:
-    """(key, value) of every level a profile takes (its extremes: every profile type interpolates
-    between them)."""
-    out = [(k, getattr(p, k)) for k in _PROFILE_VALUE_KEYS if getattr(p, k) is not None]
-    if p.values is not None:
-        out += [(f"value[{i}]", v) for i, v in enumerate(p.values)]
-    return out
-
-
 def _check_nonnegative(value: float | s.Profile, path: str, what: str) -> None:
     if isinstance(value, s.Profile):
-        pairs = [(_j(path, k), v) for k, v in _profile_values(value)]
+        pairs = [(_j(path, k), v) for k, v in s.profile_levels(value)]
     else:
         pairs = [(path, value)]
     for where, v in pairs:
@@ -226,7 +214,7 @@ def _check_density_range(d: s.Density) -> None:
     exponential or piecewise linear, so its extremes on [min ρ₂, max ρ₂] are at the ends or the knots)."""
     path = "material.density.profile"
     _check_nonnegative(d.profile, path, "the structure density ρ₂")
-    levels = [v for _, v in _profile_values(d.profile)]
+    levels = [v for _, v in s.profile_levels(d.profile)]
     lo, hi = min(levels), max(levels)
     for name, law in (("K", d.K), ("lambda1", d.lambda1)):
         lpath = f"material.density.{name}"

@@ -393,3 +393,15 @@ def is_finite_number(x: Any) -> bool:
         return math.isfinite(float(x))
     except OverflowError:
         return False
+
+
+PROFILE_VALUE_KEYS = ("value", "left", "right", "inside", "outside")
+
+
+def profile_levels(p: Profile) -> list[tuple[str, float]]:
+    """(key, value) of every level a profile takes (its extremes: every profile type interpolates
+    between them)."""
+    out = [(k, getattr(p, k)) for k in PROFILE_VALUE_KEYS if getattr(p, k) is not None]
+    if p.values is not None:
+        out += [(f"value[{i}]", v) for i, v in enumerate(p.values)]
+    return out

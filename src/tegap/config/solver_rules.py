@@ -71,7 +71,63 @@ def case_notes(case: s.Case) -> list[str]:
                 "limit) soon after σ's peak; give T_m > 0 to let the material flow"
             )
     notes += _tolerance_notes(case)
+    notes += _mobile_density_notes(case)
+    notes += _local_theta_contrast_notes(case)
     return notes
+
+
+def _local_theta_contrast_notes(case: s.Case) -> list[str]:
+    """D = 0 makes θ local (Eq. (8) at each point), so it jumps where a material contrast makes γ̇
+    jump; the gap's θ is a continuous FE field, which carries the heating across the contrast: the
+    next element on the other side fluidizes, and the flow spreads 2–3 elements into it (QA 11a: a
+    λ band under stress, wall velocity +8.5 / 4.3 / 2.1 % at 40 / 80 / 160 P1 elements against a
+    cell-centred reference, which is mesh-independent) — first order in h, not the h² of the rest."""
+    m = case.material
+    d = m.density
+    if m.meso.D != 0.0 or d is None or d.mode != "frozen" or runs_on_ode_core(case):
+        return []
+    if d.profile.type not in ("step", "band"):
+        return []
+    varies = [
+        name
+        for name, law in (("K", d.K), ("lambda1", d.lambda1))
+        if not (law.law in ("linear", "exponential") and law.slope == 0.0)
+    ]
+    if not varies:
+        return []
+    return [
+        f"material.meso.D = 0 with a {d.profile.type} density profile ({' and '.join(varies)} "
+        "jump with ρ₂): θ is local and jumps with the flow there, but the gap's θ is continuous, "
+        "so the flow spreads 2–3 elements across each jump — a first-order mesh error (a λ band: "
+        "wall velocity +8.5 / 4.3 / 2.1 % at 40 / 80 / 160 P1 elements); refine there "
+        "(gap.refine) and check by refinement, or give the material's own D > 0"
+    ]
+
+
+def _mobile_density_notes(case: s.Case) -> list[str]:
+    """A linear law p(ρ₂) = p·(1 + slope·(ρ₂ − 1)) is checked > 0 over the initial profile's levels
+    (`checks._check_density_range`); a mobile ρ₂ moves (Onsager diffusion, MODEL.md §2.6), and where its
+    factor's zero ρ₂* = 1 − 1/slope lies at ρ₂ > 0 outside those levels, a run that takes ρ₂ there
+    has K ≤ 0 or λ ≤ 0 (tables are clamped and exponentials positive: no zero)."""
+    d = case.material.density
+    if d is None or d.mode != "mobile":
+        return []
+    levels = [v for _, v in s.profile_levels(d.profile)]
+    lo, hi = min(levels), max(levels)
+    out = []
+    for name, law in (("K", d.K), ("lambda1", d.lambda1)):
+        if law.law != "linear" or law.slope == 0.0:
+            continue
+        zero = 1.0 - 1.0 / law.slope
+        if zero > 0.0 and not lo <= zero <= hi:  # (ρ₂ ≥ 0: a zero at 0 is never passed)
+            side = "below" if zero < lo else "above"
+            out.append(
+                f"material.density.{name}: the factor 1 + slope·(ρ₂ − 1) (slope {law.slope:g}) is 0 "
+                f"at ρ₂ = {zero:.4g}, {side} the initial levels [{lo:g}, {hi:g}] but within a mobile "
+                f"ρ₂'s reach: beyond it {name}(ρ₂) ≤ 0, outside the model (K, λ > 0 is checked on the initial "
+                "profile only)"
+            )
+    return out
 
 
 def _tolerance_notes(case: s.Case) -> list[str]:

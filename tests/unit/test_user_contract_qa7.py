@@ -524,14 +524,9 @@ def test_a_transient_flow_curve_from_theta_zero_with_t1_is_noted():
     assert not any("fixed point of Eq. (41)" in n for n in case_notes(case_from_dict(raw)))
 
 
-def test_a_case_refused_by_the_solver_names_its_file_and_leaves_no_run_folder(tmp_path):
-    """`initial.critical` under a stress above static yield with no flowing steady state is refused
-    inside the solver (check cannot see it). The message said '<case>' and the run folder kept a
-    case.yaml and an empty history.csv (QA 10c); now it names the file and nothing is left."""
-    from tegap.config import load_case
-    from tegap.errors import CaseError
-    from tegap.run import run_case
-
+def _above_static_yield(tmp_path):
+    """A critical start under Σ = 0.5 above the quartic static yield stress (K₁ = 1, K₂ = 2: σ_Y =
+    0.27) with no flowing steady state (constant τ, η = 0.01)."""
     path = tmp_path / "above.yaml"
     path.write_text(
         "name: above\nsolver: uniform\n"
@@ -540,6 +535,28 @@ def test_a_case_refused_by_the_solver_names_its_file_and_leaves_no_run_folder(tm
         "drive: {control: stress, value: 0.5, initial_value: 0.5}\n"
         "initial: {critical: true}\ntime: {t_end: 1.0}\noutput: {plots: false}\n"
     )
+    return path
+
+
+@pytest.mark.parametrize("solver", ["uniform", "gap"])
+def test_check_refuses_a_critical_start_no_steady_state_exists_for(tmp_path, solver):
+    """`run` refused it (exit 2) and `check` passed it (QA 10c); now check refuses it too, naming the
+    file and the key, before printing anything."""
+    path = _above_static_yield(tmp_path)
+    r = _tegap("check", str(path), "--set", f"solver={solver}")
+    assert r.returncode == 2 and str(path) in r.stderr and "initial.critical" in r.stderr
+    assert r.stdout == ""
+
+
+def test_a_case_refused_by_the_solver_names_its_file_and_leaves_no_run_folder(tmp_path):
+    """`initial.critical` under a stress above static yield with no flowing steady state is refused
+    inside the solver (check cannot see it). The message said '<case>' and the run folder kept a
+    case.yaml and an empty history.csv (QA 10c); now it names the file and nothing is left."""
+    from tegap.config import load_case
+    from tegap.errors import CaseError
+    from tegap.run import run_case
+
+    path = _above_static_yield(tmp_path)
     out = tmp_path / "out"
     with pytest.raises(CaseError) as err:
         run_case(load_case(path), out, quiet=True)

@@ -142,19 +142,3 @@ def test_given_values_outside_the_circle_are_static_yield_at_t0(tmp_path):
     rec = Recorder()
     final = uniform.solve(case_from_dict(raw), rec)
     assert final.extra["static_yield"]["t"] == 0.0 and list(rec.column("t")) == [0.0]
-
-
-def test_check_refuses_a_critical_start_no_steady_state_exists_for(tmp_path):
-    """Σ above the static yield stress at rest with no flowing steady state: `run` refused it (exit 2)
-    and `check` passed it (QA 10c); now check refuses it too, naming the file and the key."""
-    path = tmp_path / "above.yaml"
-    path.write_text(
-        "name: above\nsolver: uniform\n"
-        "material: {K: 1.0, eta: 0.01, relaxation: {law: constant, tau: 1.0}, meso: {r_m: 1.0},\n"
-        "  elasticity: {law: quartic, K2: 2.0}}\n"
-        "drive: {control: stress, value: 0.5, initial_value: 0.5}\n"
-        "initial: {critical: true}\ntime: {t_end: 1.0}\noutput: {plots: false}\n"
-    )
-    for solver in ("uniform", "gap"):
-        r = _tegap("check", str(path), "--set", f"solver={solver}")
-        assert r.returncode == 2 and str(path) in r.stderr and "initial.critical" in r.stderr

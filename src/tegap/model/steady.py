@@ -109,9 +109,26 @@ def flowing_rate(
     shape = np.broadcast_shapes(np.shape(K_scale), np.shape(lam_scale))
     if sigma == 0.0:  # no stress: the steady state is rest
         return FlowingState(np.zeros(shape), np.zeros(shape), np.full(shape, np.nan))
-    # points along one axis, the grid along the other: (rates, points)
-    K_s = np.broadcast_to(np.asarray(K_scale, dtype=float), shape).reshape(1, -1)
-    lam_s = np.broadcast_to(np.asarray(lam_scale, dtype=float), shape).reshape(1, -1)
+    # the scan runs once per distinct material (one for a uniform one, two for a step in ρ₂), in
+    # chunks: all 10⁵ points of a gap at once were 481 × 10⁵ arrays, 35 s of `tegap check`
+    K_s = np.broadcast_to(np.asarray(K_scale, dtype=float), shape).ravel()
+    lam_s = np.broadcast_to(np.asarray(lam_scale, dtype=float), shape).ravel()
+    pairs, inverse = np.unique(np.stack([K_s, lam_s], axis=1), axis=0, return_inverse=True)
+    parts = [
+        _flowing_columns(mm, sigma, pairs[i : i + CHUNK, 0][None], pairs[i : i + CHUNK, 1][None])
+        for i in range(0, len(pairs), CHUNK)
+    ]
+    gd, outer_gd, outer_r = (
+        np.concatenate([p[k] for p in parts])[inverse.ravel()] for k in range(3)
+    )
+    return FlowingState(gd.reshape(shape), outer_gd.reshape(shape), outer_r.reshape(shape))
+
+
+CHUNK = 256  # distinct materials per scan: (481, 256) arrays
+
+
+def _flowing_columns(mm, sigma: float, K_s: np.ndarray, lam_s: np.ndarray):
+    """`flowing_rate` for the materials of the (1, P) rows K_s, λ_s: (γ̇, outer γ̇, outer r/r_Y), (P,)."""
     target = abs(sigma)
     grid = np.broadcast_to(rate_grid(mm, sigma)[:, None], (DECADES * PER_DECADE + 1, K_s.shape[1]))
 
@@ -154,9 +171,7 @@ def flowing_rate(
         outer_gd = np.where(outer, root, 0.0)
         outer_r = np.where(outer, yield_radius(mm, root, K_s, lam_s), np.nan)
     sgn = np.sign(sigma)
-    return FlowingState(
-        (sgn * gd).reshape(shape), (sgn * outer_gd).reshape(shape), outer_r.reshape(shape)
-    )
+    return (sgn * gd)[0], (sgn * outer_gd)[0], outer_r[0]
 
 
 @dataclass(frozen=True)

@@ -199,6 +199,22 @@ BAD = [
         "initial.T_m.value",
         "3 y and 2 values given",
     ),
+    (
+        "discontinuous θ with D > 0",
+        _with(GAP, "material.meso.D", 1.0),
+        "gap.theta_space",
+        "discontinuous",
+        "gap.theta_space",
+        "material.meso.D = 1 couples θ between elements",
+    ),
+    (
+        "discontinuous θ with a chosen P1 mass",
+        _with(_with(GAP, "material.meso.D", 0.0), "gap.theta_mass", "lumped"),
+        "gap.theta_space",
+        "discontinuous",
+        "gap.theta_space",
+        "mass of a continuous P1 θ",
+    ),
     ("rtol ≥ 1", BASE, "time.rtol", 2.0, "time.rtol", "< 1"),
     (
         "output list after t_end",

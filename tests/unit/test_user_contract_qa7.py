@@ -582,18 +582,24 @@ def test_a_linear_density_law_whose_zero_a_mobile_density_can_reach_gets_a_note(
         assert len(found) == 1 and f"is 0 at ρ₂ = {zero} the initial levels [0.7, 1.3]" in found[0]
 
 
+BAND = {"type": "band", "y1": 2.5, "y2": 5.0, "inside": 0.0, "outside": 1.0}
+
+
 @pytest.mark.parametrize(
-    ("D", "profile", "noted"),
+    ("D", "profile", "gap_keys", "noted"),
     [
-        (0.0, {"type": "band", "y1": 2.5, "y2": 5.0, "inside": 0.0, "outside": 1.0}, True),
-        (0.0, {"type": "step", "y0": 5.0, "left": 0.0, "right": 1.0}, True),
-        (1.0, {"type": "band", "y1": 2.5, "y2": 5.0, "inside": 0.0, "outside": 1.0}, False),
-        (0.0, {"type": "tanh", "y0": 5.0, "left": 0.0, "right": 1.0, "width": 1.0}, False),
+        (0.0, BAND, {"theta_space": "continuous"}, True),
+        (0.0, {"type": "step", "y0": 5.0, "left": 0.0, "right": 1.0}, {"order": 2}, True),
+        (0.0, BAND, {"theta_mass": "lumped"}, True),
+        (0.0, BAND, {}, False),  # P1 at D = 0: θ is discontinuous by default
+        (1.0, BAND, {"theta_space": "continuous"}, False),
+        (0.0, {"type": "tanh", "y0": 5.0, "left": 0.0, "right": 1.0, "width": 1.0}, {}, False),
     ],
 )
-def test_local_theta_across_a_material_contrast_gets_a_note(D, profile, noted):
-    """QA 11a: with D = 0 the continuous θ carries the heating across a λ band's edge and the wall
-    velocity converges at O(h) (+8.5 / 4.3 / 2.1 % at 40 / 80 / 160 elements); `check` says so."""
+def test_local_theta_across_a_material_contrast_gets_a_note(D, profile, gap_keys, noted):
+    """QA 11a: with D = 0 a continuous θ carries the heating across a λ band's edge and the wall
+    velocity converges at O(h) (+8.5 / 4.3 / 2.1 % at 40 / 80 / 160 elements); `check` says so where
+    θ is continuous (P2, or chosen)."""
     from tegap.config import case_from_dict
     from tegap.config.solver_rules import case_notes
 
@@ -610,7 +616,7 @@ def test_local_theta_across_a_material_contrast_gets_a_note(D, profile, noted):
                 "lambda1": {"law": "table", "values": {0.0: 24.0, 1.0: 12.0}},
             },
         },
-        "gap": {"L": 10.0, "elements": 40},
+        "gap": {"L": 10.0, "elements": 40, **gap_keys},
         "drive": {"control": "stress", "value": 0.12},
         "initial": {"T_m": 0.5},
         "time": {"t_end": 1.0},

@@ -388,6 +388,7 @@ def check_case(case: s.Case) -> None:
             allowed="auto | gap, or remove what varies in y",
         )
     _check_analysis_needs(case)
+    _check_theta_space(case)
     if m.density is not None and m.density.mode == "mobile" and m.density.A_slope != 0.0:
         raise CaseError(
             "a mobile density with A(ρ₂) non-constant is not implemented: T_m = s_m/A would need "
@@ -396,6 +397,31 @@ def check_case(case: s.Case) -> None:
             value=m.density.A_slope,
             has_value=True,
             allowed="0 with mode: mobile",
+        )
+
+
+def _check_theta_space(case: s.Case) -> None:
+    """`gap.theta_space: discontinuous` is the local θ of D = 0 (no diffusion form between elements,
+    no node for a wall T_m, and the mobile ρ₂ rows are built for a continuous θ)."""
+    if case.gap is None or case.gap.theta_space != "discontinuous":
+        return
+    m = case.material
+    why = None
+    if m.meso.D != 0.0:
+        why = f"material.meso.D = {m.meso.D:g} couples θ between elements"
+    elif m.meso.wall_T_m.lower is not None or m.meso.wall_T_m.upper is not None:
+        why = "material.meso.wall_T_m sets θ at a wall node"
+    elif m.density is not None and m.density.mode == "mobile":
+        why = "a mobile density is built for a continuous θ"
+    elif case.gap.theta_mass != "auto":
+        why = f"gap.theta_mass = {case.gap.theta_mass} is the mass of a continuous P1 θ"
+    if why is not None:
+        raise CaseError(
+            f"a discontinuous θ is the local θ of D = 0; {why}",
+            path="gap.theta_space",
+            value="discontinuous",
+            has_value=True,
+            allowed="auto | continuous here",
         )
 
 

@@ -198,6 +198,13 @@ class Gap:
         doc="P1 θ mass/reaction: consistent (Gauss) or lumped (at the nodes, keeps θ ≥ 0); auto = "
         "lumped where the healing length sqrt(D/r_m) is below h/√6 (D = 0 included)",
     )
+    theta_space: str = field_(
+        "auto",
+        choices=("auto", "continuous", "discontinuous"),
+        doc="θ's space: continuous P_k, or discontinuous P_{k−1} as ε (θ local, D = 0: it jumps "
+        "with γ̇); auto = discontinuous at P1 where D = 0, no wall T_m or theta_mass is given and "
+        "ρ₂ is not mobile",
+    )
 
 
 # ------------------------------------------------------------------------------------------ drive

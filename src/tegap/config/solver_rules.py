@@ -29,6 +29,29 @@ def theta_zero_fixed_point(case: s.Case) -> bool:
     )
 
 
+def discontinuous_theta(case: s.Case) -> bool:
+    """Whether the gap's θ lives in the DG space of ε (`gap.theta_space`). With D = 0 Eq. (8) is
+    local: θ jumps where γ̇ does (a material contrast, a band edge), which a continuous θ cannot
+    follow: it carries the heating into the next element across the jump, and the flow spreads 2–3
+    elements (QA 11a: a λ band under stress, wall velocity +8.5 / 4.3 / 2.1 % at 40 / 80 / 160 P1
+    elements against a cell-centred reference that is mesh-independent; 19.42952 with the DG θ at all
+    three). `auto`: discontinuous at P1 (a DG P0 θ: element by element the local ODE, its mass
+    diagonal) where D = 0, no wall T_m is given (a Dirichlet θ needs a node), ρ₂ is frozen or absent
+    (the mobile Q rows are built for a P_k θ), and `gap.theta_mass` is left at auto (a chosen P1 mass
+    asks for the continuous θ it applies to). P2 keeps its lumped continuous θ unless asked: a DG P1 θ
+    has a consistent mass there, which does not keep θ ≥ 0."""
+    g = case.gap
+    choice = g.theta_space if g is not None else "auto"
+    if choice != "auto":
+        return choice == "discontinuous"
+    m = case.material
+    walls = m.meso.wall_T_m.lower is not None or m.meso.wall_T_m.upper is not None
+    mobile = m.density is not None and m.density.mode == "mobile"
+    mass_chosen = g is not None and g.theta_mass != "auto"
+    p1 = g is None or g.order == 1
+    return p1 and m.meso.D == 0.0 and not walls and not mobile and not mass_chosen
+
+
 def case_notes(case: s.Case) -> list[str]:
     """Physics a valid case may not mean (printed by `tegap check`, logged and kept in
     summary.json `notes` by a run)."""
@@ -78,13 +101,14 @@ def case_notes(case: s.Case) -> list[str]:
 
 def _local_theta_contrast_notes(case: s.Case) -> list[str]:
     """D = 0 makes θ local (Eq. (8) at each point), so it jumps where a material contrast makes γ̇
-    jump; the gap's θ is a continuous FE field, which carries the heating across the contrast: the
-    next element on the other side fluidizes, and the flow spreads 2–3 elements into it (QA 11a: a
-    λ band under stress, wall velocity +8.5 / 4.3 / 2.1 % at 40 / 80 / 160 P1 elements against a
-    cell-centred reference, which is mesh-independent) — first order in h, not the h² of the rest."""
+    jump. A continuous θ (P2, or chosen: `gap.theta_space`, `theta_mass`, a wall T_m) carries the
+    heating across the contrast: the next element on the other side fluidizes and the flow spreads
+    2–3 elements into it, first order in h (`discontinuous_theta`)."""
     m = case.material
     d = m.density
     if m.meso.D != 0.0 or d is None or d.mode != "frozen" or runs_on_ode_core(case):
+        return []
+    if discontinuous_theta(case):  # θ jumps with the material: no leak
         return []
     if d.profile.type not in ("step", "band"):
         return []
@@ -97,10 +121,10 @@ def _local_theta_contrast_notes(case: s.Case) -> list[str]:
         return []
     return [
         f"material.meso.D = 0 with a {d.profile.type} density profile ({' and '.join(varies)} "
-        "jump with ρ₂): θ is local and jumps with the flow there, but the gap's θ is continuous, "
-        "so the flow spreads 2–3 elements across each jump — a first-order mesh error (a λ band: "
-        "wall velocity +8.5 / 4.3 / 2.1 % at 40 / 80 / 160 P1 elements); refine there "
-        "(gap.refine) and check by refinement, or give the material's own D > 0"
+        "jump with ρ₂): θ is local and jumps with the flow there, but this θ is continuous, so "
+        "the flow spreads 2–3 elements across each jump — a first-order mesh error (a λ band: "
+        "wall velocity +8.5 / 4.3 / 2.1 % at 40 / 80 / 160 P1 elements); gap.theta_space: "
+        "discontinuous makes θ local (the P1 default at D = 0)"
     ]
 
 

@@ -111,7 +111,9 @@ def assemble(
     """Assemble the constant operators once."""
     n = layout.n
     Mc = skfem.asm(mass, cbasis)
-    Mn = skfem.asm(mass, cnodal)  # lumped θ mass (Gauss–Lobatto), see tegap.gap.spaces.lobatto
+    # θ's mass on its nodal quadrature (Gauss–Lobatto: lumped, tegap.gap.spaces.lobatto); `cnodal` is
+    # θ's basis there: P_k, or ε's DG P_{k−1} for a local θ (layout.theta_dg, D = 0: no stiffness)
+    Mn = skfem.asm(mass, cnodal)
     Sc = skfem.asm(stiffness, cbasis)
     Md = skfem.asm(mass, dbasis)
     Adg_loc = sipg(dbasis, dend, h) if D_e > 0 else sp.csr_matrix((dbasis.N, dbasis.N))
@@ -120,7 +122,9 @@ def assemble(
     v, th, e, ed = layout.v, layout.theta, layout.eps, layout.eps_d
     Mv = embed(Mc, v, v, n)
     M = rho * Mv + embed(Mn, th, th, n) + embed(Md, e, e, n)
-    K = 0.5 * eta * embed(Sc, v, v, n) + D * embed(Sc, th, th, n)
+    K = 0.5 * eta * embed(Sc, v, v, n)
+    if not layout.theta_dg:
+        K = K + D * embed(Sc, th, th, n)
     Adg = embed(Adg_loc, e, e, n)
     if len(ed):
         M = M + embed(Md, ed, ed, n)

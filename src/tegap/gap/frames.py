@@ -1,6 +1,7 @@
 """Frames (tegap.results.Frame) of the gap solver: history scalars and profiles on the vertices.
 
-Point data on the vertices for every VTU_FIELDS name: v and θ are nodal; the DG fields and the
+Point data on the vertices for every VTU_FIELDS name: v and θ are nodal (θ averaged as the DG fields
+where it is discontinuous, `gap.theta_space`, D = 0); the DG fields and the
 pointwise derived ones (γ̇, ε, ε_d, σ = σ^e + ηγ̇, σ^e, ρ₂, dissipation) are evaluated at the element
 end points and averaged over the (one or two) elements meeting at a vertex. Cell data: element means of
 every field (v, θ, T_m included). P2 adds the same point fields at the element midpoints (the
@@ -101,7 +102,14 @@ def make_frame(P: GapProblem, R: Residual, t: float, y: np.ndarray, yp: np.ndarr
         acc[1:] += val[:, 1]
         point[name] = acc / count
     point["v"] = y[lay.v_nodes].copy()
-    point["theta"] = y[lay.theta_nodes].copy()
+    if lay.theta_dg:  # a local θ (D = 0) in ε's DG space: averaged at the vertices, as ε
+        val = (P.ends.T @ y).reshape(ne, 2)
+        acc = np.zeros(nv)
+        acc[:-1] += val[:, 0]
+        acc[1:] += val[:, 1]
+        point["theta"] = acc / count
+    else:
+        point["theta"] = y[lay.theta_nodes].copy()
     point["T_m"] = np.sqrt(np.maximum(point["theta"], 0.0))
 
     mid_nodes, mid = None, {}

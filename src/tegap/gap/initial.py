@@ -65,6 +65,7 @@ def initial_state(P: GapProblem) -> np.ndarray:
     y = np.zeros(lay.n)
     yc = _dof_positions(P, P.cbasis, False)
     yd = _dof_positions(P, P.dbasis, True)
+    yt = yd if lay.theta_dg else yc  # θ's dofs: P_k, or ε's DG ones (a local θ, D = 0)
     L = P.L
 
     V0 = float(P.drive.value(0.0))
@@ -72,16 +73,16 @@ def initial_state(P: GapProblem) -> np.ndarray:
     if ini.critical:  # the steady state of the drive before t = 0, as the uniform core starts
         if P.control == "rate":
             e, ed, _, _ = _critical(P, yd, before / (2 * L), None)
-            _, _, th, _ = _critical(P, yc, before / (2 * L), None)
+            _, _, th, _ = _critical(P, yt, before / (2 * L), None)
             gdi = before / (2 * L)
         else:
             e, ed, _, gdd = _critical(P, yd, None, before)
-            _, _, th, gdc = _critical(P, yc, None, before)
+            _, _, th, gdc = _critical(P, yt, None, before)
             gdi = float(np.mean(gdc))
     else:
         e = profiles.field_value(ini.eps_e, yd)
         ed = profiles.field_value(ini.eps_d, yd)
-        tm = profiles.field_value(ini.T_m, yc)
+        tm = profiles.field_value(ini.T_m, yt)
         th = tm * tm
         if P.control == "rate":
             gdi = before / (2 * L)

@@ -16,6 +16,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 import skfem
 
+from tegap.config.solver_rules import discontinuous_theta
 from tegap.drive import DriveSignal
 from tegap.errors import CaseError
 from tegap.gap import density, profiles
@@ -214,10 +215,15 @@ def build_problem(
     db = skfem.Basis(gmesh.mesh, ed, intorder=io)
     endq = (np.array([[0.0, 1.0]]), np.array([0.5, 0.5]))
     cbe = skfem.CellBasis(gmesh.mesh, ec, quadrature=endq)
-    if k == 1 and not lumped_theta_p1(case, gmesh.h):
+    theta_dg = discontinuous_theta(case)  # (tegap.config.solver_rules)
+    if k == 1 and (theta_dg or not lumped_theta_p1(case, gmesh.h)):
+        # (a DG P0 θ against P1's element-constant γ̇: any quadrature is exact, its mass diagonal)
         # consistent θ mass: measured 4x fewer Jacobians on the S1 band than lumped
         cbn, dbn = cb, db
     else:  # lumped (Gauss–Lobatto) θ mass: a consistent P2 mass let θ dip below 0 at wave fronts
+        # (a DG P1 θ at P2, `theta_space: discontinuous`: Simpson is its consistent mass, and it
+        # integrates P2's γ̇² exactly, so the heating equals the viscous power of the budget; the
+        # trapezoid would lump it, but left the start-up's energy residual at 9e-3)
         cbn = skfem.CellBasis(gmesh.mesh, ec, quadrature=lobatto(k))
         dbn = skfem.CellBasis(gmesh.mesh, ed, quadrature=lobatto(k))
     dbe = skfem.CellBasis(gmesh.mesh, ed, quadrature=endq)
@@ -226,10 +232,26 @@ def build_problem(
     if accumulators_last is None:
         accumulators_last = not mobile
     lay = build_layout(
-        gmesh, cb, db, m.corotational, acc, mobile=mobile, accumulators_last=accumulators_last
+        gmesh,
+        cb,
+        db,
+        m.corotational,
+        acc,
+        mobile=mobile,
+        accumulators_last=accumulators_last,
+        theta_dg=theta_dg,
     )
     ops = assemble(
-        cb, db, dbe, cbn, lay, gmesh.h, rho=m.rho, eta=m.eta, D=m.meso.D, D_e=m.strain_diffusion
+        cb,
+        db,
+        dbe,
+        dbn if theta_dg else cbn,
+        lay,
+        gmesh.h,
+        rho=m.rho,
+        eta=m.eta,
+        D=m.meso.D,
+        D_e=m.strain_diffusion,
     )
     quad = point_set(cb, db, lay)
     sq = _scales(m, quad.y)

@@ -88,6 +88,9 @@ class Layout:
     Q: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
     Q_nodes: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
     acc_per_element: bool = True
+    theta_dg: bool = (
+        False  # θ in the DG space of ε (local θ, D = 0): no vertex dofs, theta_nodes empty
+    )
 
     @property
     def v_lower(self) -> int:
@@ -106,6 +109,7 @@ def build_layout(
     acc_names: tuple[str, ...],
     mobile: bool = False,
     accumulators_last: bool = False,
+    theta_dg: bool = False,
 ) -> Layout:
     """Assign global indices by sorting every unknown by (position, rank).
 
@@ -139,7 +143,7 @@ def build_layout(
         cpos[emid] = mid
         crank_v[emid] = _RANK["v_mid"]
         crank_t[emid] = _RANK["theta_mid"]
-    for name, rank in (("v", crank_v), ("theta", crank_t)):
+    for name, rank in (("v", crank_v),) + (() if theta_dg else (("theta", crank_t),)):
         keys_pos.append(cpos)
         keys_rank.append(rank)
         tags.append((name, nc))
@@ -158,6 +162,10 @@ def build_layout(
         downer[dbasis.element_dofs[i]] = np.arange(ne)
     dpos = mid[downer]
     dnames = ["eps", "eps_d"] if corotational else ["eps"]
+    if theta_dg:  # θ with ε's DG dofs, ranked before them (as the continuous θ before ε)
+        keys_pos.append(dpos)
+        keys_rank.append(np.full(nd, _RANK["theta"]))
+        tags.append(("theta", nd))
     for name in dnames:
         keys_pos.append(dpos)
         keys_rank.append(np.full(nd, _RANK[name]))
@@ -210,10 +218,11 @@ def build_layout(
         pos=_positions(pos, where, L),
         field=fld,
         v_nodes=out["v"][:nv],
-        theta_nodes=out["theta"][:nv],
+        theta_nodes=np.zeros(0, dtype=int) if theta_dg else out["theta"][:nv],
         Q=out.get("Q", np.zeros(0, dtype=int)),
         Q_nodes=out["Q"][:nv] if "Q" in out else np.zeros(0, dtype=int),
         acc_per_element=not accumulators_last,
+        theta_dg=theta_dg,
     )
 
 
@@ -295,8 +304,9 @@ def point_set(
     n = layout.n
     V = _eval_matrix(cbasis, layout.v, n, False)
     dV = _eval_matrix(cbasis, layout.v, n, True)
-    T = _eval_matrix(cbasis, layout.theta, n, False)
-    dT = _eval_matrix(cbasis, layout.theta, n, True)
+    tbasis = dbasis if layout.theta_dg else cbasis  # θ in P_k, or in ε's DG P_{k−1} (D = 0)
+    T = _eval_matrix(tbasis, layout.theta, n, False)
+    dT = _eval_matrix(tbasis, layout.theta, n, True)
     E = _eval_matrix(dbasis, layout.eps, n, False)
     Ed = _eval_matrix(dbasis, layout.eps_d, n, False) if len(layout.eps_d) else None
     w = cbasis.dx.ravel().copy()

@@ -623,3 +623,52 @@ def test_local_theta_across_a_material_contrast_gets_a_note(D, profile, gap_keys
     }
     notes = [n for n in case_notes(case_from_dict(raw)) if "first-order mesh error" in n]
     assert len(notes) == (1 if noted else 0)
+
+
+def test_a_critical_start_at_rest_with_the_aging_meso_law_is_refused_as_t_m_0_is(tmp_path):
+    """QA 11b: `initial.T_m: 0` with meso.T1 under stress is refused on the uniform core (the seed
+    would decide); a critical start that lands at rest (Σ below the flow threshold) ran from the seed
+    instead (γ̇(20) = 3.3e-3, the gap 3.5e-10). Now both are refused, by check and run alike."""
+    raw = {
+        "name": "t1-rest",
+        "material": {
+            "K": 1.0,
+            "eta": 0.1,
+            "relaxation": {"law": "power", "n": 1.0, "lambda": 1.0},
+            "meso": {"r_m": 1.0, "T1": 0.5},
+        },
+        "drive": {
+            "control": "stress",
+            "initial_value": 0.5,
+            "protocol": [{"until": 20.0, "value": 1.5}],
+        },
+        "initial": {"critical": True},
+        "time": {"t_end": 20.0},
+        "output": {"plots": False},
+    }
+    path = _case(tmp_path, raw)
+    for command in (["check", str(path)], ["run", str(path), "--out", str(tmp_path / "o")]):
+        r = _tegap(*command)
+        assert r.returncode == 2 and "initial.critical" in r.stderr and "meso.T1" in r.stderr
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_critical_start_under_a_protocol_without_initial_value_gets_a_note():
+    from tegap.config import case_from_dict
+    from tegap.config.solver_rules import case_notes
+
+    raw = {
+        "name": "crit-protocol",
+        "material": {
+            "K": 1.0,
+            "eta": 0.1,
+            "relaxation": {"law": "constant", "tau": 1.0},
+            "meso": {"r_m": 1.0},
+        },
+        "drive": {"control": "stress", "protocol": [{"until": 5.0, "value": 0.5}]},
+        "initial": {"critical": True},
+        "time": {"t_end": 5.0},
+    }
+    assert any("no drive.initial_value" in n for n in case_notes(case_from_dict(raw)))
+    raw["drive"]["initial_value"] = 0.5
+    assert not any("no drive.initial_value" in n for n in case_notes(case_from_dict(raw)))

@@ -142,3 +142,42 @@ def test_given_values_outside_the_circle_are_static_yield_at_t0(tmp_path):
     rec = Recorder()
     final = uniform.solve(case_from_dict(raw), rec)
     assert final.extra["static_yield"]["t"] == 0.0 and list(rec.column("t")) == [0.0]
+
+
+def test_a_dip_below_sigma_narrower_than_the_scan_is_found():
+    """Co-rotational, power law n = 2 (x = γ̇τ = 1/(λγ̇)): σ(γ̇) = Kx/(1+4x²) + ηγ̇ has a local minimum;
+    Σ 1.0001 times it dips below the curve over 0.04 decades, which the 20-per-decade scan missed
+    (QA 11b: the start took γ̇ = 0.298 on the lower branch where the rule asks for 6.95). Expected
+    values: the closed form, by scipy's bounded minimizer and brentq."""
+    from scipy.optimize import minimize_scalar
+
+    lam, eta = 2.0, 0.01
+    raw = _raw(0.1)
+    raw["material"].update(
+        {"K": 1.0, "eta": eta, "elasticity": {"law": "linear"}, "corotational": True}
+    )
+    raw["material"]["relaxation"] = {"law": "power", "n": 2.0, "lambda": lam}
+
+    def sigma(gd):
+        x = 1.0 / (lam * gd)
+        return x / (1 + 4 * x * x) + eta * gd
+
+    low = minimize_scalar(sigma, bounds=(1.0, 50.0), method="bounded", options={"xatol": 1e-12})
+    target = 1.0001 * low.fun
+    expected = brentq(lambda g: sigma(g) - target, low.x, 100.0, xtol=1e-14)
+    got = float(steady.flowing_rate(_mm(raw), target).gamma_dot)
+    assert got == pytest.approx(expected, rel=1e-10) and got > 5.0
+
+
+def test_a_steady_state_where_sigma_e_is_negative_is_found_above_sigma_over_eta():
+    """Small-strain quartic, power n = 1: x = 1/λ = 1 at every rate, σ^e = K₁ − K₂ = −1, so the steady
+    state under Σ = 0.5 flows at (Σ + 1)/η = 15 > Σ/η, beyond the scan's old bound (QA 11b: refused as
+    'no flowing steady state'); it lies outside the yield circle: static yield at t = 0."""
+    raw = _raw(0.5)
+    raw["material"].update({"K": 1.0, "eta": 0.1, "corotational": False})
+    raw["material"]["elasticity"] = {"law": "quartic", "K2": 2.0}
+    raw["material"]["relaxation"] = {"law": "power", "n": 1.0, "lambda": 1.0}
+    rec = Recorder()
+    final = uniform.solve(case_from_dict(raw), rec)
+    assert rec.column("gamma_dot")[0] == pytest.approx(15.0, rel=1e-12)
+    assert final.extra["static_yield"]["t"] == 0.0

@@ -7,7 +7,12 @@ import re
 from typing import Any
 
 from tegap.config import schema as s
-from tegap.config.solver_rules import runs_on_ode_core, theta_zero_fixed_point, uniform_blockers
+from tegap.config.solver_rules import (
+    runs_on_ode_core,
+    theta_zero_fixed_point,
+    theta_zero_refusal,
+    uniform_blockers,
+)
 from tegap.errors import CaseError
 
 _RELAX_NEEDS = {
@@ -463,16 +468,7 @@ def _check_theta_zero_on_ode_core(case: s.Case) -> None:
         return
     if not runs_on_ode_core(case):
         return
-    raise CaseError(
-        "T_m = 0 with material.meso.T1 (Eq. (41)) is a fixed point that shear makes unstable (θ "
-        "grows at r_m f²γ̇²/T₁²); the uniform core solves for ln θ under stress control and would "
-        "have to seed θ > 0, and the seed alone would decide whether the material fluidizes",
-        path="initial.T_m",
-        value=0.0,
-        has_value=True,
-        allowed="T_m > 0 (the value decides when the material fluidizes), or solver: gap (θ "
-        "stays exactly 0 there unless round-off perturbs it)",
-    )
+    raise theta_zero_refusal("initial.T_m", 0.0)
 
 
 def _check_analysis_needs(case: s.Case) -> None:

@@ -8,6 +8,7 @@ import math
 
 from tegap.config import schema as s
 from tegap.config.raw import UNIFORM_GAP_ELEMENTS, UNIFORM_GAP_L
+from tegap.errors import CaseError
 
 
 def _uniform_value(value: float | s.Profile) -> float | None:
@@ -26,6 +27,22 @@ def theta_zero_fixed_point(case: s.Case) -> bool:
         and not case.initial.critical
         and (fc is None or fc.method == "transient")
         and _uniform_value(case.initial.T_m) == 0.0
+    )
+
+
+def theta_zero_refusal(path: str, value) -> CaseError:
+    """The refusal of a stress-controlled start at T_m = 0 with Eq. (41) on the uniform core: given
+    (`initial.T_m: 0`), or a critical start at rest (QA 11b: that one ran from the seed, γ̇(20) =
+    3.3e-3, where the gap kept θ = 0 and crept at 3.5e-10)."""
+    return CaseError(
+        "T_m = 0 with material.meso.T1 (Eq. (41)) is a fixed point that shear makes unstable (θ "
+        "grows at r_m f²γ̇²/T₁²); the uniform core solves for ln θ under stress control and would "
+        "have to seed θ > 0, and the seed alone would decide whether the material fluidizes",
+        path=path,
+        value=value,
+        has_value=True,
+        allowed="T_m > 0 (the value decides when the material fluidizes), or solver: gap (θ "
+        "stays exactly 0 there unless round-off perturbs it)",
     )
 
 
@@ -93,6 +110,15 @@ def case_notes(case: s.Case) -> list[str]:
                 "length scale and localizes on the mesh, so expect a slow failure (IDA's step "
                 "limit) soon after σ's peak; give T_m > 0 to let the material flow"
             )
+    if case.initial.critical and d.initial_value is None and d.value is None:
+        # QA 11b: a stress protocol started silently in the steady state of Σ = 0
+        what = "a protocol" if d.protocol is not None else "an oscillation"
+        rest = "rest (ε = 0, T_m = 0)"
+        notes.append(
+            f"initial.critical with {what} and no drive.initial_value starts in the steady state "
+            f"of the drive before t = 0, which is 0 here: {rest}; give drive.initial_value for the "
+            "steady state of another drive"
+        )
     notes += _tolerance_notes(case)
     notes += _mobile_density_notes(case)
     notes += _local_theta_contrast_notes(case)

@@ -15,6 +15,7 @@ Everything broadcasts: a scalar Σ against material scales (K(ρ₂), λ(ρ₂))
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -88,17 +89,59 @@ def yield_radius(mm, gamma_dot: ArrayLike, K_scale: ArrayLike = 1.0, lam_scale: 
     return np.sqrt(np.maximum(1.0 - margin, 0.0))
 
 
+QUARTIC_DECADES = 6  # the scan's extra decades above |Σ|/η for a quartic energy (σ^e < 0 there)
+
+
 def rate_grid(mm, sigma: float) -> np.ndarray:
     """The rates scanned for roots: 24 decades below |Σ|/η, relative to the case's own scales (a scan
     of γ̇ ∈ [1e-12, 1e12] missed a creep at 1e-10 /s written in ms, QA 8a); without η (ρ > 0) there is no
-    bound: 24 decades around the meso rate r_m."""
-    n = DECADES * PER_DECADE + 1
+    bound: 24 decades around the meso rate r_m. |Σ|/η bounds the flowing root only where σ^e ≥ 0:
+    a quartic σ^e = (K₁ − K₂r²)ε turns negative beyond r² = K₁/K₂, and its steady state can flow
+    faster than Σ/η (QA 11b: small strain, power n = 1, ε = 1/λ = 1 at every rate, σ^e = −1, root
+    γ̇ = 15 = 3Σ/η: refused as "no flowing steady state"), so 6 decades more are scanned there."""
+    above = QUARTIC_DECADES if mm.quartic_K2 is not None else 0
+    n = (DECADES + above) * PER_DECADE + 1
     if mm.eta > 0:
-        top = abs(sigma) / mm.eta
-        return np.geomspace(top * 10.0**-DECADES, top, n)
+        top = abs(sigma) / mm.eta * 10.0**above
+        return np.geomspace(top * 10.0 ** -(DECADES + above), top, n)
     r_m = float(mm.material.meso.r_m)
     half = DECADES / 2
-    return np.geomspace(r_m * 10.0**-half, r_m * 10.0**half, n)
+    return np.geomspace(r_m * 10.0**-half, r_m * 10.0 ** (half + above), n)
+
+
+GOLDEN = 0.5 * (math.sqrt(5.0) - 1.0)
+EXTREMUM_ITERATIONS = 80
+
+
+def _reveal_windows(F_at, cells: np.ndarray, vals: np.ndarray) -> None:
+    """Make σ(γ̇) = Σ crossings narrower than a grid cell visible, in place: a local minimum of the grid
+    values above 0 may hide a dip below Σ, a local maximum at or below 0 a bump above it (QA 11b: Σ
+    1.0001 times the flow curve's local minimum flowed at γ̇ = 6.95, where the dip below Σ spans 0.04
+    decades and the 20-per-decade scan saw none: the start took the lower branch, 0.298, or rest).
+    The extremum between the neighbouring grid points (golden section in ln γ̇) replaces the grid
+    point where it crosses 0, so the crossings on either side are ordinary grid cells."""
+    mid, left, right = vals[1:-1], vals[:-2], vals[2:]
+    dip = (mid < left) & (mid <= right) & (mid > 0)
+    bump = (mid > left) & (mid >= right) & (mid <= 0)
+    ii, cc = np.nonzero(dip | bump)
+    if ii.size == 0:
+        return
+    i = ii + 1
+    sign = np.where(dip[ii, cc], 1.0, -1.0)  # minimize sign·F
+
+    def f(u):
+        return sign * F_at(np.exp(u), cc)
+
+    a, b = np.log(cells[i - 1, cc]), np.log(cells[i + 1, cc])
+    for _ in range(EXTREMUM_ITERATIONS):
+        c, d = b - GOLDEN * (b - a), a + GOLDEN * (b - a)
+        lower = f(c) < f(d)
+        a, b = np.where(lower, a, c), np.where(lower, d, b)
+    x = np.exp(0.5 * (a + b))
+    fx = F_at(x, cc)
+    hit = np.where(sign > 0, fx <= 0, fx > 0)
+    cells[i[hit], cc[hit]] = x[hit]
+    vals[i[hit], cc[hit]] = fx[hit]
 
 
 def flowing_rate(
@@ -130,15 +173,22 @@ CHUNK = 256  # distinct materials per scan: (481, 256) arrays
 def _flowing_columns(mm, sigma: float, K_s: np.ndarray, lam_s: np.ndarray):
     """`flowing_rate` for the materials of the (1, P) rows K_s, λ_s: (γ̇, outer γ̇, outer r/r_Y), (P,)."""
     target = abs(sigma)
-    grid = np.broadcast_to(rate_grid(mm, sigma)[:, None], (DECADES * PER_DECADE + 1, K_s.shape[1]))
+    rates = rate_grid(mm, sigma)
+    grid = np.repeat(
+        rates[:, None], K_s.shape[1], axis=1
+    )  # per material: `_reveal_windows` edits it
 
     def F(gd):
         return flow_stress(mm, gd, K_s, lam_s) - target
+
+    def F_at(gd, cc):
+        return flow_stress(mm, gd, K_s[0, cc], lam_s[0, cc]) - target
 
     def inside(gd):
         return yield_radius(mm, gd, K_s, lam_s) < 1.0
 
     vals = F(grid)
+    _reveal_windows(F_at, grid, vals)
     rising = (vals[:-1] <= 0) & (vals[1:] > 0)  # γ̇ = 0 itself (rest, any Σ holds) is no root
     cand = rising & inside(grid)[:-1]
     cols = np.arange(grid.shape[1])
@@ -221,7 +271,8 @@ def stress_start(
             path="initial.critical",
             value=True,
             has_value=True,
-            allowed="a drive before t = 0 (drive.initial_value) a steady state exists for",
+            allowed="a drive before t = 0 (drive.initial_value) for which a steady state exists, "
+            "or explicit initial values",
         )
     gd = np.where(outer, fs.outer_gamma_dot, fs.gamma_dot)
     return StressStart(

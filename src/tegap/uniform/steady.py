@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from tegap.config.solver_rules import theta_zero_refusal
 from tegap.model import steady as model_steady
 from tegap.model import strain as strain_law
 from tegap.model.material import MaterialModel
@@ -110,5 +111,7 @@ def initial_state(case, system) -> np.ndarray:
             not th > 0
         ):  # only a start from T_m = 0 is seeded: a given T_m > 0 is kept (QA 9b: the seed
             # replaced T_m = 1e-12 by 1e-7 and, with Eq. (41), fluidized a material that stays at rest)
+            if ini.critical and mm.material.meso.T1 is not None:  # (given T_m = 0: config refuses)
+                raise theta_zero_refusal("initial.critical", True)
             th = max(floor, (1e-8 * f * gd0) ** 2)
     return system.pack(e, ed, th, gd, comp)

@@ -672,3 +672,26 @@ def test_a_critical_start_under_a_protocol_without_initial_value_gets_a_note():
     assert any("no drive.initial_value" in n for n in case_notes(case_from_dict(raw)))
     raw["drive"]["initial_value"] = 0.5
     assert not any("no drive.initial_value" in n for n in case_notes(case_from_dict(raw)))
+
+
+@pytest.mark.parametrize(("eps_d", "noted"), [(0.6, True), (0.5, True), (0.4, False)])
+def test_a_corotational_start_with_eps_d_beyond_a_half_gets_a_note(eps_d, noted):
+    """ε_d ≥ ½ was accepted silently (an item since QA 6): shear then lowers ε, Eq. (12)."""
+    from tegap.config import case_from_dict
+    from tegap.config.solver_rules import case_notes
+
+    raw = {
+        "name": "eps-d",
+        "material": {
+            "K": 1.0,
+            "eta": 0.1,
+            "corotational": True,
+            "relaxation": {"law": "constant", "tau": 1.0},
+            "meso": {"r_m": 1.0},
+        },
+        "drive": {"control": "rate", "value": 1.0},
+        "initial": {"eps_d": eps_d},
+        "time": {"t_end": 1.0},
+    }
+    found = [n for n in case_notes(case_from_dict(raw)) if n.startswith("initial.eps_d")]
+    assert len(found) == (1 if noted else 0)

@@ -121,6 +121,7 @@ def case_notes(case: s.Case) -> list[str]:
         )
     notes += _tolerance_notes(case)
     notes += _mobile_density_notes(case)
+    notes += _eps_d_notes(case)
     notes += _local_theta_contrast_notes(case)
     return notes
 
@@ -151,6 +152,25 @@ def _local_theta_contrast_notes(case: s.Case) -> list[str]:
         "the flow spreads 2–3 elements across each jump — a first-order mesh error (a λ band: "
         "wall velocity +8.5 / 4.3 / 2.1 % at 40 / 80 / 160 P1 elements); gap.theta_space: "
         "discontinuous makes θ local (the P1 default at D = 0)"
+    ]
+
+
+def _eps_d_notes(case: s.Case) -> list[str]:
+    """Co-rotational ε_d ≥ ½ at t = 0: the factor 1 − 2ε_d of Eq. (12) is then ≤ 0, so shear lowers ε
+    (every steady state has ε_d = 2x²/(1+4x²) < ½, Eq. (5)); valid input, but outside the regime the
+    second-order expansion of the paper describes."""
+    m = case.material
+    if not m.corotational or case.initial.critical:
+        return []
+    v = case.initial.eps_d
+    levels = [b for _, b in s.profile_levels(v)] if isinstance(v, s.Profile) else [float(v)]
+    top = max(levels)
+    if not top >= 0.5:
+        return []
+    return [
+        f"initial.eps_d reaches {top:g} ≥ ½: the factor 1 − 2ε_d of Eq. (12) is ≤ 0 there, so shear "
+        "lowers ε (every steady state has ε_d < ½, Eq. (5)); the co-rotational expansion is taken "
+        "beyond its range"
     ]
 
 

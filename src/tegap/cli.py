@@ -144,8 +144,9 @@ def _cmd_check(args: argparse.Namespace) -> int:
         sys.stdout.write(f"# drive.value is the {what}\n")
     from tegap.config.load import read_yaml
 
-    given = read_yaml(args.case).get("time")
-    if case.drive.oscillation is not None and not (isinstance(given, dict) and "t_end" in given):
+    oscillates = case.drive.oscillation is not None
+    given = read_yaml(args.case).get("time") if oscillates else None  # (a 4 MB file: 4 s a read)
+    if oscillates and not (isinstance(given, dict) and "t_end" in given):
         sys.stdout.write(
             "# time.t_end above is drive.oscillation.periods·2π/ω of this ω; as a case file it stays "
             "fixed when ω is changed or swept (drop it to keep it derived)\n"

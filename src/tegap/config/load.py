@@ -460,4 +460,6 @@ def dump_case(case: Case, version: str | None = None) -> str:
     data = to_dict(case)
     if version:
         data = {"tegap_version": version, **data}
-    return yaml.safe_dump(data, sort_keys=False, allow_unicode=True)
+    # libyaml's emitter where PyYAML has it: the pure-Python one took 20 s for a 4 MB table profile
+    dumper = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
+    return yaml.dump(data, Dumper=dumper, sort_keys=False, allow_unicode=True)

@@ -213,7 +213,7 @@ BAD = [
         "gap.theta_space",
         "discontinuous",
         "gap.theta_space",
-        "mass of a continuous P1 θ",
+        "mass of a continuous θ",
     ),
     ("rtol ≥ 1", BASE, "time.rtol", 2.0, "time.rtol", "< 1"),
     (

@@ -695,3 +695,74 @@ def test_a_corotational_start_with_eps_d_beyond_a_half_gets_a_note(eps_d, noted)
     }
     found = [n for n in case_notes(case_from_dict(raw)) if n.startswith("initial.eps_d")]
     assert len(found) == (1 if noted else 0)
+
+
+def _d0_band_case(**gap_keys) -> dict:
+    return {
+        "name": "d0",
+        "material": {
+            "K": 1.0,
+            "eta": 0.02,
+            "relaxation": {"law": "hybrid", "lambda1": 10.0, "T0": 0.05},
+            "meso": {"r_m": 1.0, "D": 0.0},
+            "density": {
+                "profile": BAND,
+                "lambda1": {"law": "table", "values": {0.0: 20.0, 1.0: 10.0}},
+            },
+        },
+        "gap": {"L": 10.0, "elements": 40, **gap_keys},
+        "drive": {"control": "rate", "value": 4.0},
+        "initial": {"T_m": 0.5},
+        "time": {"t_end": 1.0},
+    }
+
+
+@pytest.mark.parametrize(
+    ("gap_keys", "remedy"),
+    [
+        ({"theta_mass": "lumped"}, "drop gap.theta_mass"),
+        ({"order": 2}, "gap.order: 1 gives the local θ"),
+        ({"theta_space": "continuous"}, "gap.order: 1 gives the local θ"),
+    ],
+)
+def test_the_d0_contrast_note_names_a_remedy_check_accepts(gap_keys, remedy):
+    """QA 11c: the note advised theta_space: discontinuous, which check then refused with theta_mass
+    (or a wall T_m)."""
+    from tegap.config import case_from_dict
+    from tegap.config.solver_rules import case_notes
+
+    notes = [n for n in case_notes(case_from_dict(_d0_band_case(**gap_keys))) if "mesh error" in n]
+    assert (
+        len(notes) == 1
+        and remedy in notes[0]
+        and "theta_space: discontinuous makes" not in notes[0]
+    )
+
+
+def test_p2_discontinuous_theta_and_a_d0_decay_length_get_notes():
+    from tegap.config import case_from_dict
+    from tegap.config.solver_rules import case_notes
+
+    raw = _d0_band_case(order=2, theta_space="discontinuous")
+    raw["analysis"] = {"decay_length": {}}
+    notes = case_notes(case_from_dict(raw))
+    assert any("does not keep θ ≥ 0" in n for n in notes)
+    assert any(n.startswith("analysis.decay_length") for n in notes)
+
+
+def test_a_p2_discontinuous_theta_below_zero_names_the_remedy(tmp_path):
+    """QA 11c: the shipped S1 band with D = 0 at P2 and a DG θ fails with θ = −0.9 at t = 19.5; the
+    message named no remedy (P1's lumped-mass hint does not apply to it)."""
+    from pathlib import Path
+
+    import yaml
+
+    shipped = Path(__file__).resolve().parents[2] / "cases" / "gap" / "shear-band-width.yaml"
+    raw = yaml.safe_load(shipped.read_text())
+    raw.pop("sweep", None)
+    raw["material"]["meso"]["D"] = 0.0
+    raw["gap"].update(order=2, theta_space="discontinuous")
+    raw["output"] = {"times": {"count": 41}, "vtu": False, "plots": False}
+    raw.pop("analysis", None)
+    r = _tegap("run", str(_case(tmp_path, raw)), "--out", str(tmp_path / "o"), "--quiet")
+    assert r.returncode == 3 and "θ" in r.stderr and "gap.order: 1" in r.stderr, r.stderr

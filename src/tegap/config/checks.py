@@ -419,7 +419,7 @@ def _check_theta_space(case: s.Case) -> None:
     elif m.density is not None and m.density.mode == "mobile":
         why = "a mobile density is built for a continuous θ"
     elif case.gap.theta_mass != "auto":
-        why = f"gap.theta_mass = {case.gap.theta_mass} is the mass of a continuous P1 θ"
+        why = f"gap.theta_mass = {case.gap.theta_mass} is the mass of a continuous θ"
     if why is not None:
         raise CaseError(
             f"a discontinuous θ is the local θ of D = 0; {why}",

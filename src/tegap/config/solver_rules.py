@@ -122,6 +122,7 @@ def case_notes(case: s.Case) -> list[str]:
     notes += _tolerance_notes(case)
     notes += _mobile_density_notes(case)
     notes += _eps_d_notes(case)
+    notes += _theta_space_notes(case)
     notes += _local_theta_contrast_notes(case)
     return notes
 
@@ -146,13 +147,42 @@ def _local_theta_contrast_notes(case: s.Case) -> list[str]:
     ]
     if not varies:
         return []
+    g = case.gap
+    if m.meso.wall_T_m.lower is not None or m.meso.wall_T_m.upper is not None:
+        remedy = "a wall T_m needs the continuous θ: refine at the jumps and check by refinement"
+    elif g is not None and g.theta_mass != "auto":
+        remedy = "drop gap.theta_mass (auto) for the local θ, P1's default at D = 0"
+    else:  # P2 or an explicit continuous θ
+        remedy = (
+            "gap.order: 1 gives the local θ by default; at P2 gap.theta_space: discontinuous has "
+            "a consistent mass that does not keep θ ≥ 0"
+        )
     return [
         f"material.meso.D = 0 with a {d.profile.type} density profile ({' and '.join(varies)} "
         "jump with ρ₂): θ is local and jumps with the flow there, but this θ is continuous, so "
         "the flow spreads 2–3 elements across each jump — a first-order mesh error (a λ band: "
-        "wall velocity +8.5 / 4.3 / 2.1 % at 40 / 80 / 160 P1 elements); gap.theta_space: "
-        "discontinuous makes θ local (the P1 default at D = 0)"
+        f"wall velocity +8.5 / 4.3 / 2.1 % at 40 / 80 / 160 P1 elements); {remedy}"
     ]
+
+
+def _theta_space_notes(case: s.Case) -> list[str]:
+    """QA 11c: a DG P1 θ at P2 (`theta_space: discontinuous`) has a consistent mass, and θ went below
+    0 on 2 of the 5 shipped gap cases run with D = 0 (shear wave −3.2e-7, S1 band −0.9), a third
+    stalled; and a decay length is a diffusion length, which D = 0 does not have."""
+    g = case.gap
+    out = []
+    if g is not None and g.order == 2 and g.theta_space == "discontinuous":
+        out.append(
+            "gap.theta_space: discontinuous at P2 is a DG P1 θ with a consistent mass, which does not "
+            "keep θ ≥ 0 (shipped cases at D = 0 went below 0 or stalled); gap.order: 1 has the local θ "
+            "by default with a diagonal mass"
+        )
+    if case.analysis.decay_length is not None and case.material.meso.D == 0.0:
+        out.append(
+            "analysis.decay_length measures the nonlocal length √(D/r_m) of θ's decay away from a "
+            "band; with material.meso.D = 0 θ is local and has none (expect 'does not decay')"
+        )
+    return out
 
 
 def _eps_d_notes(case: s.Case) -> list[str]:

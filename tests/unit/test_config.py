@@ -215,6 +215,8 @@ BAD = [
         "gap.theta_space",
         "mass of a continuous θ",
     ),
+    ("a section at the wrong level", BASE, "meso", {"D": 0.0}, "meso", "'material.meso'"),
+    ("a key one section too high", BASE, "material.D", 0.0, "material.D", "'material.meso.D'"),
     ("rtol ≥ 1", BASE, "time.rtol", 2.0, "time.rtol", "< 1"),
     (
         "output list after t_end",

@@ -211,6 +211,32 @@ def _build_sweep(raw: Any, path: str) -> Sweep:
     return Sweep(params=tuple(params), zip=zipped)
 
 
+def _dataclasses_in(tp: Any) -> list[type]:
+    """The dataclasses a field's type hint names (through Optional, unions and tuples)."""
+    if dataclasses.is_dataclass(tp):
+        return [tp]
+    return [c for arg in typing.get_args(tp) for c in _dataclasses_in(arg)]
+
+
+def _nested_home(cls: type, key: str, depth: int = 2) -> str | None:
+    """The key path below `cls` (at most `depth` sections down) where `key` is a valid key, if one is:
+    a key written at the wrong level gets its right place suggested, not the nearest spelling here."""
+    if depth == 0 or not dataclasses.is_dataclass(cls):
+        return None
+    hints = _hints(cls)
+    for f in dataclasses.fields(cls):
+        for sub in _dataclasses_in(hints.get(f.name)):
+            names = {yaml_name(sub, g.name) for g in dataclasses.fields(sub) if g.name != "source"}
+            if key in names:
+                return _join(yaml_name(cls, f.name), key)
+    for f in dataclasses.fields(cls):
+        for sub in _dataclasses_in(hints.get(f.name)):
+            below = _nested_home(sub, key, depth - 1)
+            if below:
+                return _join(yaml_name(cls, f.name), below)
+    return None
+
+
 def build(cls: type, raw: Any, path: str = "") -> Any:
     """Build dataclass `cls` from a raw mapping; unknown keys, missing keys and bad values raise."""
     if cls is Sweep:
@@ -235,11 +261,12 @@ def build(cls: type, raw: Any, path: str = "") -> Any:
         key = str(key)
         sub = _join(path, key)
         if key not in by_yaml:
+            home = _nested_home(cls, key)  # `meso` at the top: material.meso (QA 11c: "time?")
             raise CaseError(
                 "unknown key",
                 path=sub,
                 allowed=", ".join(sorted(by_yaml)),
-                suggestion=nearest(key, by_yaml),
+                suggestion=_join(path, home) if home else nearest(key, by_yaml),
             )
         name = by_yaml[key]
         if cls is DensityLaw and name == "table" and value is not None:

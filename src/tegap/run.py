@@ -242,6 +242,35 @@ def _case_hash(case: Case) -> str:
     return hashlib.sha256(dump_case(case).encode()).hexdigest()[:16]
 
 
+def _changed_keys(out: Path, case: Case, limit: int = 4) -> str:
+    """'; it differs in gap.theta_space: 'continuous' → 'auto', …' between the interrupted run's
+    case.yaml and `case` (QA 11c: the refusal named no key), or '' when that file is unreadable."""
+    import yaml
+
+    from tegap.config import dump_case
+
+    try:
+        old = yaml.safe_load((out / "case.yaml").read_text(encoding="utf-8"))
+    except (OSError, ValueError, yaml.YAMLError):
+        return ""
+    new = yaml.safe_load(dump_case(case))
+    found: list[str] = []
+
+    def walk(a, b, key):
+        if isinstance(a, dict) and isinstance(b, dict):
+            for k in sorted(set(a) | set(b), key=str):
+                if not (key == "" and k == "tegap_version"):
+                    walk(a.get(k), b.get(k), f"{key}.{k}" if key else str(k))
+        elif a != b:
+            found.append(f"{key}: {a!r} → {b!r}")
+
+    walk(old, new, "")
+    if not found:
+        return ""
+    more = f" and {len(found) - limit} more" if len(found) > limit else ""
+    return "; it differs in " + ", ".join(found[:limit]) + more
+
+
 def _gap_restart_kwargs(case: Case, out: Path, resume: bool, before=None) -> dict:
     """Checkpoint writer and, with --resume, the restart state of an interrupted gap run.
 
@@ -277,8 +306,9 @@ def _gap_restart_kwargs(case: Case, out: Path, resume: bool, before=None) -> dic
             ) from None
         if (ck.meta or {}).get("case_hash") != digest:
             raise CaseError(
-                "the checkpoint belongs to a different case (or other --set values); "
-                "run without --resume or use another --out",
+                "the checkpoint belongs to a different case (or other --set values)"
+                + _changed_keys(out, case)
+                + "; run without --resume or use another --out",
                 file=str(path),
             )
         from tegap.gap.problem import build_problem, layout_signature

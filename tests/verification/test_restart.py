@@ -164,6 +164,7 @@ def test_resume_refuses_another_case(tmp_path, reference):
         timeout=120,
     )
     assert r.returncode == 2 and "different case" in r.stderr
+    assert "it differs in material.eta: 0.02 → 0.03" in r.stderr  # (QA 11c: no key was named)
 
 
 def test_resume_refuses_a_checkpoint_with_another_layout(tmp_path, reference):

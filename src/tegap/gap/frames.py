@@ -94,20 +94,18 @@ def make_frame(P: GapProblem, R: Residual, t: float, y: np.ndarray, yp: np.ndarr
     count = np.zeros(nv)
     count[:-1] += 1
     count[1:] += 1
-    point = {}
-    for name in names:
-        val = np.asarray(ends[name]).reshape(ne, 2)
+
+    def vertex_mean(at_ends) -> np.ndarray:  # element-end values → the mean at each vertex
+        val = np.asarray(at_ends).reshape(ne, 2)
         acc = np.zeros(nv)
         acc[:-1] += val[:, 0]
         acc[1:] += val[:, 1]
-        point[name] = acc / count
+        return acc / count
+
+    point = {name: vertex_mean(ends[name]) for name in names}
     point["v"] = y[lay.v_nodes].copy()
     if lay.theta_dg:  # a local θ (D = 0) in ε's DG space: averaged at the vertices, as ε
-        val = (P.ends.T @ y).reshape(ne, 2)
-        acc = np.zeros(nv)
-        acc[:-1] += val[:, 0]
-        acc[1:] += val[:, 1]
-        point["theta"] = acc / count
+        point["theta"] = vertex_mean(P.ends.T @ y)
     else:
         point["theta"] = y[lay.theta_nodes].copy()
     point["T_m"] = np.sqrt(np.maximum(point["theta"], 0.0))

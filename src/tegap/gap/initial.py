@@ -71,14 +71,12 @@ def initial_state(P: GapProblem) -> np.ndarray:
     V0 = float(P.drive.value(0.0))
     before = float(P.drive.before)  # the drive for t < 0: `initial_value`, else the constant value
     if ini.critical:  # the steady state of the drive before t = 0, as the uniform core starts
-        if P.control == "rate":
-            e, ed, _, _ = _critical(P, yd, before / (2 * L), None)
-            _, _, th, _ = _critical(P, yt, before / (2 * L), None)
-            gdi = before / (2 * L)
-        else:
-            e, ed, _, gdd = _critical(P, yd, None, before)
-            _, _, th, gdc = _critical(P, yt, None, before)
-            gdi = float(np.mean(gdc))
+        rate, sigma = (before / (2 * L), None) if P.control == "rate" else (None, before)
+        at_eps = _critical(P, yd, rate, sigma)
+        # θ at its own dofs: the same points for a discontinuous θ (one scan, not two)
+        e, ed = at_eps[:2]
+        _, _, th, gdc = at_eps if lay.theta_dg else _critical(P, yt, rate, sigma)
+        gdi = rate if rate is not None else float(np.mean(gdc))
     else:
         e = profiles.field_value(ini.eps_e, yd)
         ed = profiles.field_value(ini.eps_d, yd)

@@ -138,6 +138,26 @@ def velocity_scale(P: GapProblem) -> float:
     return v_ref if np.isfinite(v_ref) and v_ref > 0 else 1.0
 
 
+ROUNDOFF_ULPS = 10.0  # v's tolerance floor in units of the velocity one ulp of strain drives
+
+
+def velocity_roundoff(P: GapProblem, k_max: float) -> float:
+    """The velocity a round-off of the strain drives across a quasi-static gap (ρ = 0, v algebraic),
+    times `ROUNDOFF_ULPS`: γ̇ = (σ − σ^e)/η, where σ and σ^e = Kε (ε of order 1 at most) carry
+    ε_mach·K, so v = 2∫γ̇ dy carries ~ 2L·K·ε_mach/η (K the largest modulus in the gap); never more
+    than rtol·V_ref (a stiff small-strain material, K = 1e7 in the Fig. 1 flow curve, has ε ≪ 1 and
+    so far less round-off than the bound: v's test stays at V_ref's relative accuracy there).
+
+    Measured (the shipped narrow band with D = 0, K/η = 200, L = 40, V = 0.2, atol 1e-13): v's
+    atol·V_ref = 2e-14 lies below its round-off 3.6e-12; IDA's error test on v failed at t = 170 /
+    196 / 54 at 80 / 160 / 640 elements. With the floor (3.6e-11) every mesh runs to t = 400 with
+    σ = 0.050125000040 (analytic 0.050125, the value atol 1e-11 gave before). The floor is below
+    atol·V_ref on every shipped case and on the benchmark's whole ladder (there ≥ 40·1e-12)."""
+    m = P.model.material
+    bound = ROUNDOFF_ULPS * 2.0 * P.mesh.L * P.model.K * k_max * np.finfo(float).eps / m.eta
+    return min(bound, P.case.time.rtol * velocity_scale(P))
+
+
 def atol_vector(P: GapProblem) -> np.ndarray:
     """Absolute tolerances per unknown: `time.atol` is in the units of ε (dimensionless) and θ; the
     velocities get `atol`·V_ref, V_ref the drive's largest wall velocity (rate control) or L·Σ_max/η
@@ -158,9 +178,11 @@ def atol_vector(P: GapProblem) -> np.ndarray:
     rtol 1e-10: > 5 min → 1.3 s, yield at t = 27.40650748 (uniform core 27.40650744); a stress
     protocol on the gap that failed at t = 0 (IDACalcIC) for some t_end now runs; creep-banding's V
     moved by 9e-11. Not under rate control: there v's test is what keeps γ̇ in a band accurate (the
-    wall T_m of the bench transient at rtol 3e-4: probe error 9.9e-5 with it, 4.9e-4 without); a
-    rate-controlled narrow band at η = 0.00125 (K/η = 800) still fails at its rtol 1e-7 / atol 1e-13
-    and runs with atol 1e-11, `gap.theta_mass: lumped` or `time.max_order: 2`.
+    wall T_m of the bench transient at rtol 3e-4: probe error 9.9e-5 with it, 4.9e-4 without; with
+    rtol·V_ref as v's atol, as the peer has it, the quick bench's P2 transient needed rtol 3e-5 for
+    the probe target instead of 1e-4). Without inertia v's atol is never below its round-off
+    (`velocity_roundoff`): the narrow band at η = 0.00125 (K/η = 800, rtol 1e-7, atol 1e-13), which
+    failed on v at t = 49, now runs.
 
     The energy bookkeeping (one accumulator per term, wall work and heat: `field == "energy"`) is
     left out of the error test (`QUADRATURE_ATOL`), as IDAS leaves out quadratures by default: no
@@ -177,8 +199,10 @@ def atol_vector(P: GapProblem) -> np.ndarray:
     v_ref = velocity_scale(P)
     is_v = P.layout.field == "v"
     a[is_v] *= v_ref
+    k_max = float(np.max(P.sq.K)) if P.sq.K.size else 1.0
+    if m.rho == 0 and m.eta > 0:
+        a[is_v] = np.maximum(a[is_v], velocity_roundoff(P, k_max))
     if m.rho == 0 and m.eta > 0 and P.control == "stress":
-        k_max = float(np.max(P.sq.K)) if P.sq.K.size else 1.0
         implied = 2.0 * P.mesh.L * (tm.rtol * mag + P.model.K * k_max * tm.atol) / m.eta
         if np.isfinite(implied) and implied > 0:
             a[is_v] = np.maximum(a[is_v], implied)

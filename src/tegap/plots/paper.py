@@ -22,6 +22,7 @@ import yaml
 
 from tegap.io.history import read_history
 from tegap.plots.common import get, label, new_figure, save, title
+from tegap.plots.stress_refs import stress_references
 
 log = logging.getLogger(__name__)
 
@@ -73,6 +74,7 @@ def sweep_histories(
     ycol = "gamma_dot" if stress else "eps_e"
     fig, axes = new_figure(1, 1, size=(7.0, 4.6))
     ax = axes[0, 0]
+    shown_steady = False
     for r, d in points:
         h = read_history(d / "history.csv")
         if ycol not in h:
@@ -81,9 +83,15 @@ def sweep_histories(
         lab = ", ".join(f"{p} = {r.get(p)}" for p in params)
         if stress:
             m = (t > 0) & (np.abs(y) > 0)
-            ax.loglog(t[m], np.abs(y[m]), lw=1.6, label=lab)
+            (curve,) = ax.loglog(t[m], np.abs(y[m]), lw=1.6, label=lab)
+            steady = [gd for kind, gd, _ in stress_references(_case(d)) if kind == "steady"]
+            if steady:
+                ax.axhline(steady[0], color=curve.get_color(), ls="--", lw=0.9)
+                shown_steady = True
         else:
             ax.plot(t, y, lw=1.6, label=lab)
+    if shown_steady:
+        ax.plot([], [], "k--", lw=0.9, label="steady state of each Σ (flow curve)")
     ax.set_xlabel(label("t"))
     ax.set_ylabel("|γ̇| (1/time)" if stress else label("eps_e"))
     ax.grid(alpha=0.3, which="both")

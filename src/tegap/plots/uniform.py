@@ -21,6 +21,7 @@ from tegap.plots.common import (
     spans_decades,
     title,
 )
+from tegap.plots.stress_refs import stress_references
 
 log = logging.getLogger(__name__)
 
@@ -99,6 +100,7 @@ def plot_main_curve(
             ax.plot(t[m], np.abs(g), lw=1.8)
             set_log_if_positive(ax, "y", np.abs(g))
             ax.set_ylabel(f"shear rate |γ̇| {RATE}")
+        _reference_rates(ax, case, signed=ax.get_yscale() == "symlog")
     else:
         col, what = "sigma", "Stress response"
         m = finite(t, h[col])
@@ -121,6 +123,27 @@ def plot_main_curve(
     ax.grid(alpha=0.3, which="both")
     ax.set_title(title(case, name, what))
     return save(fig, out)
+
+
+_REF_STYLES = {
+    "steady": {"color": "k", "ls": "--"},
+    "before": {"color": "C2", "ls": ":"},
+    "after": {"color": "C1", "ls": ":"},
+    "fast": {"color": "C3", "ls": "-."},
+}
+
+
+def _reference_rates(ax, case: Mapping[str, Any] | None, signed: bool) -> None:
+    """Lines at the rates `tegap.plots.stress_refs` derives from the material (the steady state,
+    and for a jump from a critical start γ̇ᵢ, the rate right after it and Eq. (39)'s γ̇₂)."""
+    lines = stress_references(case)
+    for kind, gd, text in lines:
+        y = gd if signed else abs(gd)
+        if ax.get_yscale() == "log" and not y > 0:
+            continue
+        ax.axhline(y, lw=1.0, label=text, **_REF_STYLES[kind])
+    if lines:
+        ax.legend(fontsize=8)
 
 
 def _plateau(case: Mapping[str, Any] | None, h: Mapping[str, np.ndarray]) -> tuple[float, str]:

@@ -99,10 +99,10 @@ def plot_band_sweep(
         a.legend(fontsize=7.5)
     axes[0, 2].text(
         0.5 * (2 * gd_min * L + 2 * gd_F * L),
-        axes[0, 2].get_ylim()[0],
-        " metastable",
+        axes[0, 2].get_ylim()[1],  # the top: the lowest banded point sits at the bottom
+        "metastable ",
         rotation=90,
-        va="bottom",
+        va="top",
         ha="center",
         fontsize=8,
     )

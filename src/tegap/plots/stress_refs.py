@@ -43,7 +43,8 @@ def steady_rate(mm, sigma: float) -> float:
 
 
 def stress_references(case: Mapping[str, Any] | None) -> list[tuple[str, float, str]]:
-    """(kind, γ̇, label) of each reference line, kind one of `KINDS` for a uniform stress-controlled run (see module doc)."""
+    """(kind, γ̇, label) of each reference line of a uniform stress-controlled run, kind one of
+    `KINDS` (see the module docstring); [] for any other run."""
     if not case:
         return []
     try:

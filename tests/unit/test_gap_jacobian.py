@@ -70,6 +70,17 @@ CASES = {
         },
         "order": 2,
     },
+    "P2-discontinuous-theta-aging": {  # `heat_on_quad`: decay lumped, heating on the Gauss points
+        "material": {
+            "elasticity": {"law": "aging", "Delta": 0.5, "alpha": 2.0, "T1": 0.7},
+            "meso": {"r_m": 1.5, "D": 0.0, "T1": 0.5},
+        },
+        "gap": {"L": 2.0, "elements": 6, "order": 2, "theta_space": "discontinuous"},
+    },
+    "P1-discontinuous-theta": {
+        "material": {"meso": {"r_m": 1.5, "D": 0.0, "T1": 0.5}},
+        "gap": {"L": 2.0, "elements": 6, "order": 1, "theta_space": "discontinuous"},
+    },
     "power-law-frozen-density-stress": {
         "material": {
             "relaxation": {"law": "power", "n": 1.0, "lambda": 4.0},

@@ -589,9 +589,15 @@ BAND = {"type": "band", "y1": 2.5, "y2": 5.0, "inside": 0.0, "outside": 1.0}
     ("D", "profile", "gap_keys", "noted"),
     [
         (0.0, BAND, {"theta_space": "continuous"}, True),
-        (0.0, {"type": "step", "y0": 5.0, "left": 0.0, "right": 1.0}, {"order": 2}, True),
+        (0.0, {"type": "step", "y0": 5.0, "left": 0.0, "right": 1.0}, {"order": 2}, False),
+        (
+            0.0,
+            {"type": "step", "y0": 5.0, "left": 0.0, "right": 1.0},
+            {"order": 2, "theta_space": "continuous"},
+            True,
+        ),
         (0.0, BAND, {"theta_mass": "lumped"}, True),
-        (0.0, BAND, {}, False),  # P1 at D = 0: θ is discontinuous by default
+        (0.0, BAND, {}, False),  # D = 0: θ is discontinuous by default (P1 and P2)
         (1.0, BAND, {"theta_space": "continuous"}, False),
         (0.0, {"type": "tanh", "y0": 5.0, "left": 0.0, "right": 1.0, "width": 1.0}, {}, False),
     ],
@@ -721,8 +727,8 @@ def _d0_band_case(**gap_keys) -> dict:
     ("gap_keys", "remedy"),
     [
         ({"theta_mass": "lumped"}, "drop gap.theta_mass"),
-        ({"order": 2}, "gap.order: 1 gives the local θ"),
-        ({"theta_space": "continuous"}, "gap.order: 1 gives the local θ"),
+        ({"order": 2, "theta_space": "continuous"}, "gap.theta_space: auto gives the local θ"),
+        ({"theta_space": "continuous"}, "gap.theta_space: auto gives the local θ"),
     ],
 )
 def test_the_d0_contrast_note_names_a_remedy_check_accepts(gap_keys, remedy):
@@ -739,20 +745,24 @@ def test_the_d0_contrast_note_names_a_remedy_check_accepts(gap_keys, remedy):
     )
 
 
-def test_p2_discontinuous_theta_and_a_d0_decay_length_get_notes():
+def test_a_d0_decay_length_gets_a_note_and_a_p2_local_theta_none():
+    """A P2 DG θ had a note that it does not keep θ ≥ 0 (QA 11c); its mass is now lumped (diagonal)."""
     from tegap.config import case_from_dict
     from tegap.config.solver_rules import case_notes
 
     raw = _d0_band_case(order=2, theta_space="discontinuous")
     raw["analysis"] = {"decay_length": {}}
     notes = case_notes(case_from_dict(raw))
-    assert any("does not keep θ ≥ 0" in n for n in notes)
+    assert not any("θ ≥ 0" in n for n in notes)
     assert any(n.startswith("analysis.decay_length") for n in notes)
 
 
-def test_a_p2_discontinuous_theta_below_zero_names_the_remedy(tmp_path):
-    """QA 11c: the shipped S1 band with D = 0 at P2 and a DG θ fails with θ = −0.9 at t = 19.5; the
-    message named no remedy (P1's lumped-mass hint does not apply to it)."""
+def test_the_s1_band_at_d0_runs_at_p2_with_its_local_theta(tmp_path):
+    """QA 11c: the shipped S1 band with D = 0 at P2 and a DG θ failed with θ = −0.9 at t = 19.5 (a
+    consistent mass); the default continuous θ ran but spread the band (σ = 0.1278, d = 16.8). The
+    lumped DG θ, now P2's default at D = 0, runs with θ ≥ 0 to the band P1's local θ gives at twice
+    the elements (σ = 0.155208, d = 7.5)."""
+    import json
     from pathlib import Path
 
     import yaml
@@ -761,8 +771,17 @@ def test_a_p2_discontinuous_theta_below_zero_names_the_remedy(tmp_path):
     raw = yaml.safe_load(shipped.read_text())
     raw.pop("sweep", None)
     raw["material"]["meso"]["D"] = 0.0
-    raw["gap"].update(order=2, theta_space="discontinuous")
-    raw["output"] = {"times": {"count": 41}, "vtu": False, "plots": False}
-    raw.pop("analysis", None)
-    r = _tegap("run", str(_case(tmp_path, raw)), "--out", str(tmp_path / "o"), "--quiet")
-    assert r.returncode == 3 and "θ" in r.stderr and "gap.order: 1" in r.stderr, r.stderr
+    raw["output"] = {"times": {"count": 5}, "vtu": False, "plots": False}
+    out = {}
+    for order, elements in ((2, 200), (1, 400)):
+        raw["gap"].update(order=order, elements=elements)
+        d = tmp_path / f"P{order}"
+        r = _tegap("run", str(_case(tmp_path, raw)), "--out", str(d), "--quiet")
+        assert r.returncode == 0, r.stderr
+        out[order] = json.loads((d / "summary.json").read_text())
+    p2, p1 = out[2], out[1]
+    assert p2["theta_min"]["value"] > -1e-15  # round-off of θ ≡ 0 in the solid (−5e-18)
+    assert p2["final"]["wall_stress"] == pytest.approx(p1["final"]["wall_stress"], rel=1e-4)
+    assert p2["analysis"]["band_width"]["d"] == pytest.approx(
+        p1["analysis"]["band_width"]["d"], abs=0.5
+    )

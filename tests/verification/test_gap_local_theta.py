@@ -67,7 +67,7 @@ def _reference_velocity(times: np.ndarray) -> np.ndarray:
 @pytest.mark.parametrize(("elements", "order"), [(20, 1), (40, 1), (10, 2)])
 def test_a_local_theta_keeps_a_lambda_band_exact_on_any_mesh(elements, order):
     rec = Recorder()
-    gap.solve(case_from_dict(_raw(elements, "discontinuous" if order == 2 else "auto", order)), rec)
+    gap.solve(case_from_dict(_raw(elements, "auto", order)), rec)  # auto: a DG θ at D = 0
     t = rec.column("t")
     ref = _reference_velocity(t)
     np.testing.assert_allclose(rec.column("wall_velocity"), ref, rtol=2e-7)

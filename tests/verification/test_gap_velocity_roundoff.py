@@ -16,6 +16,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from tegap import gap
 from tegap.config import load_case
@@ -31,8 +32,16 @@ def _run(*overrides: str) -> Recorder:
     return rec
 
 
-def test_a_local_narrow_band_runs_to_its_analytic_stress():
-    rec = _run("material.meso.D=0", "gap.elements=80", "output.times={count: 5}")
+@pytest.mark.parametrize(("order", "elements"), [(1, 80), (2, 40)])
+def test_a_local_narrow_band_runs_to_its_analytic_stress(order, elements):
+    """P2 too: its local θ (a lumped DG P1 θ, the default at D = 0) gives the analytic σ, where the
+    continuous P2 θ gave 0.050128 and a band d = 3.88 instead of W = 4."""
+    rec = _run(
+        "material.meso.D=0",
+        f"gap.order={order}",
+        f"gap.elements={elements}",
+        "output.times={count: 5}",
+    )
     case = load_case(CASE)
     m = case.material
     p = m.density.profile

@@ -52,11 +52,15 @@ def discontinuous_theta(case: s.Case) -> bool:
     follow: it carries the heating into the next element across the jump, and the flow spreads 2–3
     elements (QA 11a: a λ band under stress, wall velocity +8.5 / 4.3 / 2.1 % at 40 / 80 / 160 P1
     elements against a cell-centred reference that is mesh-independent; 19.42952 with the DG θ at all
-    three). `auto`: discontinuous at P1 (a DG P0 θ: element by element the local ODE, its mass
-    diagonal) where D = 0, no wall T_m is given (a Dirichlet θ needs a node), ρ₂ is frozen or absent
-    (the mobile Q rows are built for a P_k θ), and `gap.theta_mass` is left at auto (a chosen P1 mass
-    asks for the continuous θ it applies to). P2 keeps its lumped continuous θ unless asked: a DG P1 θ
-    has a consistent mass there, which does not keep θ ≥ 0."""
+    three). `auto`: discontinuous where D = 0, no wall T_m is given (a Dirichlet θ needs a node), ρ₂
+    is frozen or absent (the mobile Q rows are built for a P_k θ), and `gap.theta_mass` is left at
+    auto (a chosen P1 mass asks for the continuous θ it applies to). P1: a DG P0 θ, element by element
+    the local ODE with a diagonal mass. P2: a DG P1 θ whose mass and decay are lumped at the element
+    ends and whose heating is on the Gauss points (`GapProblem.heat_on_quad`): θ ≥ 0 holds and the
+    heating is the budget's viscous power. Measured at P2 with D = 0 on the shipped gap cases: the
+    continuous θ gave the S1 band σ = 0.1278 (d = 16.8) where the local θ gives 0.155208 (d = 7.5,
+    P1's at 400 elements), the narrow band 0.050128 against the analytic 0.050125 (local: 0.050125),
+    and stalled on the nonlocal-fluidization step (IDA's step limit at t = 3.6; local: 0.4 s)."""
     g = case.gap
     choice = g.theta_space if g is not None else "auto"
     if choice != "auto":
@@ -65,8 +69,7 @@ def discontinuous_theta(case: s.Case) -> bool:
     walls = m.meso.wall_T_m.lower is not None or m.meso.wall_T_m.upper is not None
     mobile = m.density is not None and m.density.mode == "mobile"
     mass_chosen = g is not None and g.theta_mass != "auto"
-    p1 = g is None or g.order == 1
-    return p1 and m.meso.D == 0.0 and not walls and not mobile and not mass_chosen
+    return m.meso.D == 0.0 and not walls and not mobile and not mass_chosen
 
 
 def case_notes(case: s.Case) -> list[str]:
@@ -152,11 +155,8 @@ def _local_theta_contrast_notes(case: s.Case) -> list[str]:
         remedy = "a wall T_m needs the continuous θ: refine at the jumps and check by refinement"
     elif g is not None and g.theta_mass != "auto":
         remedy = "drop gap.theta_mass (auto) for the local θ, P1's default at D = 0"
-    else:  # P2 or an explicit continuous θ
-        remedy = (
-            "gap.order: 1 gives the local θ by default; at P2 gap.theta_space: discontinuous has "
-            "a consistent mass that does not keep θ ≥ 0"
-        )
+    else:  # an explicit continuous θ
+        remedy = "gap.theta_space: auto gives the local θ (a DG θ) at D = 0"
     return [
         f"material.meso.D = 0 with a {d.profile.type} density profile ({' and '.join(varies)} "
         "jump with ρ₂): θ is local and jumps with the flow there, but this θ is continuous, so "
@@ -166,17 +166,8 @@ def _local_theta_contrast_notes(case: s.Case) -> list[str]:
 
 
 def _theta_space_notes(case: s.Case) -> list[str]:
-    """QA 11c: a DG P1 θ at P2 (`theta_space: discontinuous`) has a consistent mass, and θ went below
-    0 on 2 of the 5 shipped gap cases run with D = 0 (shear wave −3.2e-7, S1 band −0.9), a third
-    stalled; and a decay length is a diffusion length, which D = 0 does not have."""
-    g = case.gap
+    """A decay length is a diffusion length, which D = 0 does not have (QA 11c)."""
     out = []
-    if g is not None and g.order == 2 and g.theta_space == "discontinuous":
-        out.append(
-            "gap.theta_space: discontinuous at P2 is a DG P1 θ with a consistent mass, which does not "
-            "keep θ ≥ 0 (shipped cases at D = 0 went below 0 or stalled); gap.order: 1 has the local θ "
-            "by default with a diagonal mass"
-        )
     if case.analysis.decay_length is not None and case.material.meso.D == 0.0:
         out.append(
             "analysis.decay_length measures the nonlocal length √(D/r_m) of θ's decay away from a "

@@ -77,6 +77,13 @@ class GapProblem:
     dens: density.DensityData | None = None  # mobile ρ₂ (tegap.gap.density); None: frozen or absent
     mids: PointSet | None = None  # P2: the element midpoints (the mid-element dofs; frames, VTU)
     sm: Scales | None = None  # scales at the midpoints
+    # The θ equation's heating r_m h f²γ̇² on the main quadrature instead of `nodal` (a DG P1 θ at
+    # P2, `theta_space: discontinuous`): its mass and decay are lumped at the element ends (a
+    # diagonal, positive mass: θ ≥ 0 holds), while the heating against the hat functions (≥ 0) stays
+    # exact, so the heat θ receives is the viscous power 2ηγ̇² of the budget. Measured (S1 at D = 0,
+    # V = 40, t = 100): the Simpson (consistent) mass went below θ = 0 (−1.6e-5 at t = 9.2) and the
+    # trapezoid for both halves left the start-up's energy residual at 9e-3.
+    heat_on_quad: bool = False
 
     @property
     def mobile(self) -> bool:
@@ -221,11 +228,11 @@ def build_problem(
         # consistent θ mass: measured 4x fewer Jacobians on the S1 band than lumped
         cbn, dbn = cb, db
     else:  # lumped (Gauss–Lobatto) θ mass: a consistent P2 mass let θ dip below 0 at wave fronts
-        # (a DG P1 θ at P2, `theta_space: discontinuous`: Simpson is its consistent mass, and it
-        # integrates P2's γ̇² exactly, so the heating equals the viscous power of the budget; the
-        # trapezoid would lump it, but left the start-up's energy residual at 9e-3)
-        cbn = skfem.CellBasis(gmesh.mesh, ec, quadrature=lobatto(k))
-        dbn = skfem.CellBasis(gmesh.mesh, ed, quadrature=lobatto(k))
+        # (a DG P1 θ at P2: the trapezoid lumps its mass and decay at the element ends, and the
+        # heating goes on the Gauss points, `heat_on_quad`; see `GapProblem.heat_on_quad`)
+        lob = lobatto(1 if theta_dg else k)
+        cbn = skfem.CellBasis(gmesh.mesh, ec, quadrature=lob)
+        dbn = skfem.CellBasis(gmesh.mesh, ed, quadrature=lob)
     dbe = skfem.CellBasis(gmesh.mesh, ed, quadrature=endq)
     midq = (np.array([[0.5]]), np.array([1.0]))
     acc = accumulator_names(m)
@@ -287,6 +294,7 @@ def build_problem(
         quad=quad,
         ends=ends,
         nodal=quad if cbn is cb else point_set(cbn, dbn, lay),
+        heat_on_quad=theta_dg and k == 2,
         sq=sq,
         se=_scales(m, _inward(ends)),
         drive=DriveSignal.from_config(case.drive, scale),

@@ -47,7 +47,9 @@ def lobatto(order: int) -> tuple[np.ndarray, np.ndarray]:
 
     The P2 θ equation uses it for its mass and reaction terms: the mass is then diagonal (lumped) and
     the reaction −r_m h(θ)(θ − f²γ̇²) acts at the θ dofs, which keeps θ ≥ 0 where a consistent P2 mass
-    let θ dip below zero (−5e-8 near a shear-wave front). P1 keeps the consistent mass and Gauss points
+    let θ dip below zero (−5e-8 near a shear-wave front). A DG P1 θ at P2 (D = 0) takes the trapezoid
+    (order 1's points) for its mass and decay, and its heating stays on the Gauss points
+    (`GapProblem.heat_on_quad`). P1 keeps the consistent mass and Gauss points
     where the healing length is resolved (lumping it cost 4–5x more Jacobian evaluations on the S1
     band) and lumps otherwise (`tegap.gap.problem.lumped_theta_p1`; D = 0 took θ to −4e-3 at a band
     edge).

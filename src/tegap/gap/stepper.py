@@ -443,14 +443,7 @@ class Stepper:
         floor = 1e3 * (self.atol if a_theta is None else a_theta)  # θ ≡ 0 has no θ scale
         if -dip <= max(1e-6 * self.theta_top, floor):
             return ""
-        if self.P.layout.theta_dg:  # P0 at P1: diagonal, nothing to lump; P2: DG P1, Simpson
-            if self.P.order == 1:
-                return ""
-            return (
-                " (a discontinuous θ at P2 has a consistent mass: gap.order: 1, or theta_space: "
-                "continuous with its lumped mass, keeps θ ≥ 0)"
-            )
-        if self.P.nodal is not self.P.quad:
+        if self.P.layout.theta_dg or self.P.nodal is not self.P.quad:  # diagonal: nothing to lump
             return ""
         return " (the θ mass is P1's consistent one: gap.theta_mass: lumped keeps θ ≥ 0)"
 

@@ -1,8 +1,8 @@
 """v's absolute tolerance is not asked below its round-off (`tegap.gap.stepper.velocity_roundoff`).
 
-Rate control without inertia: v is algebraic, set by γ̇ = (σ − Kε)/η, so one ulp of σ^e = Kε moves v by
-~2L·K·ε_mach/η. The shipped narrow band (K/η = 200, L = 40, V = 0.2, atol 1e-13) gave v atol·V = 2e-14,
-below that (3.6e-12): IDA's error test on v failed at t = 170 / 196 / 54 at 80 / 160 / 640 elements with
+Rate control without inertia: v is algebraic, set by γ̇ = (σ − Kε)/η, so one ulp of σ^e moves v by
+~2L·ε_mach·σ/η (3.6e-13 here, σ ≈ 0.1). The shipped narrow band (K/η = 200, L = 40, V = 0.2, atol 1e-13) gave v atol·V = 2e-14,
+below 10× that: IDA's error test on v failed at t = 170 / 196 / 54 at 80 / 160 / 640 elements with
 D = 0, and at t = 49 with η = 0.00125 (K/η = 800, D = 1).
 
 With D = 0 the steady state is analytic (MODEL.md §2.4, Eq. (8), (9a) with n = 1): in the band
@@ -63,4 +63,21 @@ def test_a_stiffer_narrow_band_runs_at_its_own_tolerances():
     assert rec.column("t")[-1] == shipped.column("t")[-1] == 400.0
     np.testing.assert_allclose(
         rec.column("wall_stress")[-1], shipped.column("wall_stress")[-1], rtol=3e-3
+    )
+
+
+def test_a_tight_tolerance_does_not_put_v_below_its_round_off():
+    """QA 12a: the floor's first form was capped at rtol·V_ref, which at rtol 1e-12 (atol 1e-15) put
+    v's atol back under its round-off: the D = 0 narrow band failed on v. The analytic stress with
+    the case's θ_reg: T_m enters 1/τ as θ(θ + θ_reg)^(-1/2), so ε = (1 + θ_reg/θ)^(1/2)/λ_F."""
+    rec = _run("material.meso.D=0", "time.rtol=1e-12", "time.atol=1e-15", "output.times={count: 3}")
+    case = load_case(CASE)
+    m = case.material
+    p = m.density.profile
+    gd_band = case.drive.value / (2.0 * (p.y2 - p.y1))
+    theta = (m.meso.f * gd_band) ** 2
+    eps = (1.0 + m.relaxation.theta_reg / theta) ** 0.5 / dict(m.density.lambda1.table)[p.inside]
+    assert rec.column("t")[-1] == case.time.t_end
+    np.testing.assert_allclose(
+        rec.column("wall_stress")[-1], m.K * eps + m.eta * gd_band, rtol=1e-10
     )

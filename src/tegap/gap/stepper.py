@@ -138,24 +138,37 @@ def velocity_scale(P: GapProblem) -> float:
     return v_ref if np.isfinite(v_ref) and v_ref > 0 else 1.0
 
 
-ROUNDOFF_ULPS = 10.0  # v's tolerance floor in units of the velocity one ulp of strain drives
+ROUNDOFF_ULPS = 10.0  # v's tolerance floor in units of the velocity one ulp of stress drives
 
 
 def velocity_roundoff(P: GapProblem, k_max: float) -> float:
-    """The velocity a round-off of the strain drives across a quasi-static gap (ρ = 0, v algebraic),
-    times `ROUNDOFF_ULPS`: γ̇ = (σ − σ^e)/η, where σ and σ^e = Kε (ε of order 1 at most) carry
-    ε_mach·K, so v = 2∫γ̇ dy carries ~ 2L·K·ε_mach/η (K the largest modulus in the gap); never more
-    than rtol·V_ref (a stiff small-strain material, K = 1e7 in the Fig. 1 flow curve, has ε ≪ 1 and
-    so far less round-off than the bound: v's test stays at V_ref's relative accuracy there).
+    """The velocity a round-off of the elastic stress drives across a quasi-static gap (ρ = 0, v
+    algebraic), times `ROUNDOFF_ULPS`: γ̇ = (σ − σ^e)/η, where σ and σ^e carry ε_mach·σ_ref, so
+    v = 2∫γ̇ dy carries ~ 2L·ε_mach·σ_ref/η. σ_ref is the flow stress at the drive's apparent rate
+    V_ref/(2L) (`tegap.model.steady.flow_stress`, at every point's K(ρ₂), λ(ρ₂)), but at most K·k_max
+    (a strain of order 1: the low-rate branch of a thixotropic flow curve is far above what a band
+    holds). A stiff small-strain material (K = 1e7 in the Fig. 1 flow curve, ε ~ 1e-6) has so far
+    less round-off than K·ε_mach.
 
     Measured (the shipped narrow band with D = 0, K/η = 200, L = 40, V = 0.2, atol 1e-13): v's
-    atol·V_ref = 2e-14 lies below its round-off 3.6e-12; IDA's error test on v failed at t = 170 /
-    196 / 54 at 80 / 160 / 640 elements. With the floor (3.6e-11) every mesh runs to t = 400 with
-    σ = 0.050125000040 (analytic 0.050125, the value atol 1e-11 gave before). The floor is below
-    atol·V_ref on every shipped case and on the benchmark's whole ladder (there ≥ 40·1e-12)."""
+    atol·V_ref = 2e-14 lies below its round-off (σ_ref = 0.1: 3.6e-12 with the factor 10); IDA's
+    error test on v failed at t = 170 / 196 / 54 at 80 / 160 / 640 elements, and every mesh runs to
+    t = 400 with the floor, σ = 0.050125000040 (analytic 0.050125). QA 12a: a cap of the floor at
+    rtol·V_ref (this function's first form) left small-V and tight-rtol runs failing on v (K/η = 1e4,
+    V = 1e-3, rtol 1e-10; a narrow band at rtol 1e-12). The floor is below atol·V_ref on every
+    shipped case but the narrow band, and on the benchmark's whole ladder."""
+    from tegap.model import steady
+
     m = P.model.material
-    bound = ROUNDOFF_ULPS * 2.0 * P.mesh.L * P.model.K * k_max * np.finfo(float).eps / m.eta
-    return min(bound, P.case.time.rtol * velocity_scale(P))
+    L = P.mesh.L
+    K_s, lam_s = np.broadcast_arrays(np.asarray(P.sq.K, float), np.asarray(P.sq.lam, float))
+    gd_ref = np.full(K_s.shape, velocity_scale(P) / (2.0 * L))
+    with np.errstate(over="ignore", invalid="ignore"):
+        flow = np.abs(np.asarray(steady.flow_stress(P.model, gd_ref, K_s, lam_s)))
+    sig_ref = P.model.K * k_max
+    if flow.size and np.all(np.isfinite(flow)):
+        sig_ref = min(sig_ref, float(np.max(flow)))
+    return ROUNDOFF_ULPS * 2.0 * L * sig_ref * np.finfo(float).eps / m.eta
 
 
 def atol_vector(P: GapProblem) -> np.ndarray:

@@ -1,9 +1,9 @@
 """v's absolute tolerance is not asked below its round-off (`tegap.gap.stepper.velocity_roundoff`).
 
 Rate control without inertia: v is algebraic, set by γ̇ = (σ − Kε)/η, so one ulp of σ^e moves v by
-~2L·ε_mach·σ/η (3.6e-13 here, σ ≈ 0.1). The shipped narrow band (K/η = 200, L = 40, V = 0.2, atol 1e-13) gave v atol·V = 2e-14,
-below 10× that: IDA's error test on v failed at t = 170 / 196 / 54 at 80 / 160 / 640 elements with
-D = 0, and at t = 49 with η = 0.00125 (K/η = 800, D = 1).
+~2L·ε_mach·σ/η (3.6e-13 here, σ ≈ 0.1). The shipped narrow band (K/η = 200, L = 40, V = 0.2,
+atol 1e-13) gave v atol·V = 2e-14, below that: IDA's error test on v failed at t = 170 / 196 / 54
+at 80 / 160 / 640 elements with D = 0, and at t = 49 with η = 0.00125 (K/η = 800, D = 1).
 
 With D = 0 the steady state is analytic (MODEL.md §2.4, Eq. (8), (9a) with n = 1): in the band
 θ = f²γ̇², 1/τ = λ_F T_m, so ε = γ̇τ = 1/λ_F, and the solid (θ = 0 from the start, no diffusion) stands

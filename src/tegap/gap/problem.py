@@ -78,7 +78,7 @@ class GapProblem:
     mids: PointSet | None = None  # P2: the element midpoints (the mid-element dofs; frames, VTU)
     sm: Scales | None = None  # scales at the midpoints
     # The θ equation's heating r_m h f²γ̇² on the main quadrature instead of `nodal` (a DG P1 θ at
-    # P2: D = 0 under `theta_space: auto`, or asked): its mass and decay are lumped at the ends (a
+    # P2: D = 0 across a material jump, or asked): its mass and decay are lumped at the ends (a
     # diagonal, positive mass: θ ≥ 0 holds), while the heating against the hat functions (≥ 0) stays
     # exact, so the heat θ receives is the viscous power 2ηγ̇² of the budget. Measured (S1 at D = 0,
     # V = 40, t = 100): the Simpson (consistent) mass went below θ = 0 (−1.6e-5 at t = 9.2) and the

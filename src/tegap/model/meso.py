@@ -43,7 +43,8 @@ def decay_rate(
     theta: ArrayLike, r_m: float, T1: float | None = None, derivatives: bool = True
 ) -> tuple[np.ndarray, np.ndarray | None]:
     """(−r_m h θ, its θ-derivative): the relaxation half of `local_rate` (Eq. (8) / (41)); the
-    derivative None unless `derivatives`."""
+    derivative None unless `derivatives`. `local_rate` stays the fused form (one pass over the
+    arrays, on every residual of the continuous θ); a unit test holds the two halves to it."""
     theta = np.asarray(theta, dtype=float)
     if T1 is None:
         return -r_m * theta, (np.full(theta.shape, -r_m) if derivatives else None)

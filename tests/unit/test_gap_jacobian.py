@@ -70,7 +70,7 @@ CASES = {
         },
         "order": 2,
     },
-    "P2-discontinuous-theta-aging": {  # `heat_on_quad`: decay lumped, heating on the Gauss points
+    "P2-discontinuous-theta-aging": {  # a DG P2 θ (`GapProblem.tbasis`), Simpson-lumped
         "material": {
             "elasticity": {"law": "aging", "Delta": 0.5, "alpha": 2.0, "T1": 0.7},
             "meso": {"r_m": 1.5, "D": 0.0, "T1": 0.5},

@@ -74,20 +74,6 @@ def test_meso_local_rate_derivatives(T1):
     assert np.allclose(v_gd, fd(lambda x: meso.local_rate(TH, x, 1.5, 1.3, T1)[0], gd))
 
 
-@pytest.mark.parametrize("T1", [None, 0.6])
-def test_meso_decay_and_heating_split_the_local_rate(T1):
-    """decay + heating = local_rate (the split a DG θ at P2 evaluates at two point sets)."""
-    gd = 0.7
-    val, _, _ = meso.local_rate(TH, gd, 1.5, 1.3, T1)
-    dec, d_th = meso.decay_rate(TH, 1.5, T1)
-    heat, h_th, h_gd = meso.heating_rate(TH, gd, 1.5, 1.3, T1)
-    assert np.allclose(dec + heat, val, rtol=1e-13, atol=1e-15)
-    assert np.all(heat >= 0.0) and np.all(dec <= 0.0)
-    assert np.allclose(d_th, fd(lambda x: meso.decay_rate(x, 1.5, T1)[0], TH))
-    assert np.allclose(h_th, fd(lambda x: meso.heating_rate(x, gd, 1.5, 1.3, T1)[0], TH))
-    assert np.allclose(h_gd, fd(lambda x: meso.heating_rate(TH, x, 1.5, 1.3, T1)[0], gd))
-
-
 def _strain_fd(corot: bool, i: int, arg: int, base: list[float]) -> float:
     def f(x: float) -> float:
         a = list(base)

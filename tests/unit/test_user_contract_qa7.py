@@ -760,8 +760,8 @@ def test_a_d0_decay_length_gets_a_note_and_a_p2_local_theta_none():
 def test_the_s1_band_at_d0_runs_at_p2_with_its_local_theta(tmp_path):
     """QA 11c: the shipped S1 band with D = 0 at P2 and a DG θ failed with θ = −0.9 at t = 19.5 (a
     consistent mass); the default continuous θ ran but spread the band (σ = 0.1278, d = 16.8). The
-    lumped DG θ (`theta_space: discontinuous`, which the note names) runs with θ ≥ 0 to the band
-    P1's local θ gives at twice the elements (σ = 0.155208, d = 7.5)."""
+    local θ at P2 (DG P2, Simpson-lumped: the default at D = 0) runs with θ ≥ 0 to the band P1's
+    local θ gives at twice the elements (σ = 0.155208, d = 7.5)."""
     import json
     from pathlib import Path
 
@@ -774,7 +774,7 @@ def test_the_s1_band_at_d0_runs_at_p2_with_its_local_theta(tmp_path):
     raw["output"] = {"times": {"count": 5}, "vtu": False, "plots": False}
     out = {}
     for order, elements in ((2, 200), (1, 400)):
-        raw["gap"].update(order=order, elements=elements, theta_space="discontinuous")
+        raw["gap"].update(order=order, elements=elements)
         d = tmp_path / f"P{order}"
         r = _tegap("run", str(_case(tmp_path, raw)), "--out", str(d), "--quiet")
         assert r.returncode == 0, r.stderr
@@ -785,31 +785,3 @@ def test_the_s1_band_at_d0_runs_at_p2_with_its_local_theta(tmp_path):
     assert p2["analysis"]["band_width"]["d"] == pytest.approx(
         p1["analysis"]["band_width"]["d"], abs=0.5
     )
-
-
-@pytest.mark.parametrize(
-    ("material", "gap_keys", "noted"),
-    [
-        ({}, {"order": 2}, True),  # homogeneous hybrid τ: bands are jumps of the local θ
-        ({}, {"order": 2, "theta_space": "continuous"}, False),  # chosen
-        ({}, {"order": 2, "theta_space": "discontinuous"}, False),
-        ({}, {"order": 1}, False),  # P1's θ is local at D = 0
-        ({"relaxation": {"law": "constant", "tau": 1.0}}, {"order": 2}, False),  # θ acts on nothing
-        ({"meso": {"r_m": 1.0, "D": 1.0}}, {"order": 2}, False),
-    ],
-)
-def test_p2_at_d0_without_a_material_jump_notes_the_continuous_theta(material, gap_keys, noted):
-    """QA 12b: a lumped DG θ at P2 converges at h² with 2–5× P1's error on a smooth flow, where the
-    continuous θ is at 1e-7; so P2 keeps the continuous θ on a material without jumps, and `check`
-    says what it does to a band edge."""
-    from tegap.config import case_from_dict
-    from tegap.config.solver_rules import case_notes, discontinuous_theta
-
-    raw = _d0_band_case(**gap_keys)
-    raw["material"].pop("density")
-    raw["material"].update(material)
-    case = case_from_dict(raw)
-    notes = [n for n in case_notes(case) if n.startswith("material.meso.D = 0 at gap.order 2")]
-    assert len(notes) == int(noted)
-    if noted:
-        assert "gap.theta_space: discontinuous" in notes[0] and not discontinuous_theta(case)

@@ -54,15 +54,16 @@ def discontinuous_theta(case: s.Case) -> bool:
     elements against a cell-centred reference that is mesh-independent; 19.42952 with the DG θ at all
     three). `auto`: discontinuous where D = 0, no wall T_m is given (a Dirichlet θ needs a node), ρ₂
     is frozen or absent (the mobile Q rows are built for a P_k θ), and `gap.theta_mass` is left at
-    auto (a chosen P1 mass asks for the continuous θ it applies to); at P2 only across a material jump
-    (`material_jumps`). P1: a DG P0 θ, element by element the local ODE with a diagonal mass. P2: a
-    DG P1 θ whose mass and decay are lumped at the element ends and whose heating is on the Gauss
-    points (`GapProblem.heat_on_quad`): θ ≥ 0 holds and the heating is the budget's viscous power,
-    but it converges at h² with 2–5× P1's error at the same h, where the continuous P2 θ is at 1e-7
-    on a smooth flow (QA 12b). Across a step or band contrast at D = 0 and P2 the continuous θ leaks
-    (a λ band: V = 20.98 / 20.44 / 19.94 at 10 / 20 / 40 elements against 19.429517, 59–135 s; the
-    DG θ 19.42954 / 19.42953 / 19.42952 in ~1 s); on a homogeneous material it is kept, with a note
-    (`_theta_space_notes`: a band edge of a local model is a jump as well)"""
+    auto (a chosen P1 mass asks for the continuous θ it applies to). P1: a DG P0 θ, element by element
+    the local ODE with a diagonal mass. P2: a DG P2 θ (`GapProblem.tbasis`) lumped by Simpson as the
+    continuous P2 θ is: a diagonal positive mass (θ ≥ 0 at its nodes) and the heating collocated at
+    the nodes, exact for P2's γ̇² (the budget closes). Measured: on eight smooth D = 0 flows it
+    agrees with the continuous θ to 1e-7 (QA 12b's cases: the continuous θ is at ~3e-7 of an
+    independent reference there, where a DG P1 θ with a trapezoid mass was only at h², 1e-4 at 40
+    elements); across jumps it does not leak: a λ band V = 19.42952 on any mesh (the continuous θ
+    20.98 / 20.44 / 19.94 at 10 / 20 / 40 elements, 59–135 s), the S1 band at D = 0 σ = 0.155208,
+    d = 7.5 (continuous: 0.1278, 16.8), the narrow band the analytic 0.050125 (continuous:
+    0.050128), the nonlocal step in 0.4 s (continuous: a stall at t = 3.6)"""
     g = case.gap
     choice = g.theta_space if g is not None else "auto"
     if choice != "auto":
@@ -71,8 +72,7 @@ def discontinuous_theta(case: s.Case) -> bool:
     walls = m.meso.wall_T_m.lower is not None or m.meso.wall_T_m.upper is not None
     mobile = m.density is not None and m.density.mode == "mobile"
     mass_chosen = g is not None and g.theta_mass != "auto"
-    local = m.meso.D == 0.0 and not walls and not mobile and not mass_chosen
-    return local and (g is None or g.order == 1 or material_jumps(case))
+    return m.meso.D == 0.0 and not walls and not mobile and not mass_chosen
 
 
 def material_jumps(case: s.Case) -> list[str]:
@@ -163,7 +163,7 @@ def _local_theta_contrast_notes(case: s.Case) -> list[str]:
     if m.meso.wall_T_m.lower is not None or m.meso.wall_T_m.upper is not None:
         remedy = "a wall T_m needs the continuous θ: refine at the jumps and check by refinement"
     elif g is not None and g.theta_mass != "auto":
-        remedy = "drop gap.theta_mass (auto) for the local θ, the default at D = 0 across a jump"
+        remedy = "drop gap.theta_mass (auto) for the local θ, the default at D = 0"
     else:  # an explicit continuous θ
         remedy = "gap.theta_space: auto gives the local θ (a DG θ) at D = 0"
     return [
@@ -175,25 +175,8 @@ def _local_theta_contrast_notes(case: s.Case) -> list[str]:
 
 
 def _theta_space_notes(case: s.Case) -> list[str]:
-    """P2 at D = 0 on a material without jumps keeps the continuous θ, accurate on a smooth flow but
-    smearing a band edge, which is a jump of the local θ too; and a decay length is a diffusion
-    length, which D = 0 does not have (QA 11c)."""
+    """A decay length is a diffusion length, which D = 0 does not have (QA 11c)."""
     out = []
-    g = case.gap
-    m = case.material
-    # a band needs θ to act on the flow: not with a constant τ and θ-free elasticity (the shear wave)
-    acts = m.relaxation.law != "constant" or m.elasticity.law == "aging"
-    p2_continuous = acts and g is not None and g.order == 2 and not discontinuous_theta(case)
-    # only where the order alone keeps θ continuous (a wall T_m, a mobile ρ₂, a chosen mass need it)
-    if p2_continuous and discontinuous_theta(
-        dataclasses.replace(case, gap=dataclasses.replace(g, order=1))
-    ):
-        out.append(
-            "material.meso.D = 0 at gap.order 2: θ is local, but P2's θ is continuous (at 1e-7 on "
-            "a smooth flow); a band edge is a jump of the local θ that it smears (S1 at D = 0: "
-            "σ = 0.1278, d = 16.8 where the local θ gives 0.1552, d = 7.5): for a banding flow "
-            "gap.theta_space: discontinuous (θ ≥ 0, converges at h²) or gap.order: 1"
-        )
     if case.analysis.decay_length is not None and case.material.meso.D == 0.0:
         out.append(
             "analysis.decay_length measures the nonlocal length √(D/r_m) of θ's decay away from a "

@@ -66,6 +66,8 @@ def initial_state(P: GapProblem) -> np.ndarray:
     yc = _dof_positions(P, P.cbasis, False)
     yd = _dof_positions(P, P.dbasis, True)
     yt = yd if lay.theta_dg else yc  # θ's dofs: P_k, or ε's DG ones (a local θ, D = 0)
+    if P.tbasis is not None:  # a DG P2 θ: its own dofs
+        yt = _dof_positions(P, P.tbasis, True)
     L = P.L
 
     V0 = float(P.drive.value(0.0))
@@ -75,7 +77,8 @@ def initial_state(P: GapProblem) -> np.ndarray:
         at_eps = _critical(P, yd, rate, sigma)
         # θ at its own dofs: the same points for a discontinuous θ (one scan, not two)
         e, ed = at_eps[:2]
-        _, _, th, gdc = at_eps if lay.theta_dg else _critical(P, yt, rate, sigma)
+        same = lay.theta_dg and P.tbasis is None
+        _, _, th, gdc = at_eps if same else _critical(P, yt, rate, sigma)
         gdi = rate if rate is not None else float(np.mean(gdc))
     else:
         e = profiles.field_value(ini.eps_e, yd)

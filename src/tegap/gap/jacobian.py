@@ -203,11 +203,7 @@ class JacobianPlan:
             prod("-d_gd", q.Ed_T, hdV)
             prod("-d_g", q.Ed_T, q.T)
         prod("-re_th", qn.T_T, qn.T)
-        if P.heat_on_quad:  # `GapProblem.heat_on_quad`: the heating on the main quadrature
-            prod("-ht_th", q.T_T, q.T)
-            prod("-ht_gd", q.T_T, hdV)
-        else:
-            prod("-re_gd", qn.T_T, hdVn)
+        prod("-re_gd", qn.T_T, hdVn)
         n0 = len(groups)
 
         # ---- energy accumulators: −∫_e ∂D/∂u, rows = the accumulator of the element (or of the gap)
@@ -227,14 +223,9 @@ class JacobianPlan:
             prod("-del_d", Sq, Ed)
         prod("-dme_th", S(qn.w, elem_n, "dissipated_meso"), qn.T)
         if "heating_lost" in lay.acc:
-            if P.heat_on_quad:
-                Sh = S(q.w, elem_q, "heating_lost")
-                prod("-hl_th", Sh, q.T)
-                prod("-hl_gd", Sh, hdV)
-            else:
-                Sh = S(qn.w, elem_n, "heating_lost")
-                prod("-hl_th", Sh, qn.T)
-                prod("-hl_gd", Sh, hdVn)
+            Sh = S(qn.w, elem_n, "heating_lost")
+            prod("-hl_th", Sh, qn.T)
+            prod("-hl_gd", Sh, hdVn)
         if "aging_source" in lay.acc:
             Sa = S(q.w, elem_q, "aging_source")
             prod("-ag_e", Sa, q.E)
@@ -374,20 +365,16 @@ class JacobianPlan:
         gd, th, e, ed, st, g, dg = (f[k] for k in ("gd", "th", "e", "ed", "st", "g", "dg"))
         sj = strain.jacobian(e, ed, gd, g, R.corot)
         gdn, thn = 0.5 * (qn.dV @ y), qn.T @ y
+        _, dre_th, dre_gd = m.theta_local(thn, gdn)
         c: dict[str, np.ndarray] = {
             "s_e": st["s_e"],
             "s_th": st["s_th"],
             "-e_e": -sj["e_e"],
             "-e_gd": -sj["e_gd"],
             "-e_g": -sj["e_g"] * dg,
+            "-re_th": -dre_th,
+            "-re_gd": -dre_gd,
         }
-        if P.heat_on_quad:
-            _, dre_th = m.theta_decay(thn)
-            _, dht_th, dht_gd = m.theta_heating(th, gd)
-            c.update({"-re_th": -dre_th, "-ht_th": -dht_th, "-ht_gd": -dht_gd})
-        else:
-            _, dre_th, dre_gd = m.theta_local(thn, gdn)
-            c.update({"-re_th": -dre_th, "-re_gd": -dre_gd})
         if q.Ed is not None:
             c.update(
                 {
@@ -410,11 +397,10 @@ class JacobianPlan:
         else:
             T1s = T1 * T1
             c["-dme_th"] = -m.beta * (thn * thn + 2 * thn * T1s) / (thn + T1s) ** 2
-            thh, gdh = (th, gd) if P.heat_on_quad else (thn, gdn)  # where the heating lives
-            h = thh / (thh + T1s)
-            dh = T1s / (thh + T1s) ** 2
-            c["-hl_th"] = 2 * m.eta * dh * gdh * gdh
-            c["-hl_gd"] = -4 * m.eta * (1 - h) * gdh
+            h = thn / (thn + T1s)
+            dh = T1s / (thn + T1s) ** 2
+            c["-hl_th"] = 2 * m.eta * dh * gdn * gdn
+            c["-hl_gd"] = -4 * m.eta * (1 - h) * gdn
         if "aging_source" in lay.acc:
             _, dK = m.modulus(th, P.sq.K)
             el = m.material.elasticity

@@ -77,13 +77,7 @@ class GapProblem:
     dens: density.DensityData | None = None  # mobile ρ₂ (tegap.gap.density); None: frozen or absent
     mids: PointSet | None = None  # P2: the element midpoints (the mid-element dofs; frames, VTU)
     sm: Scales | None = None  # scales at the midpoints
-    # The θ equation's heating r_m h f²γ̇² on the main quadrature instead of `nodal` (a DG P1 θ at
-    # P2: D = 0 across a material jump, or asked): its mass and decay are lumped at the ends (a
-    # diagonal, positive mass: θ ≥ 0 holds), while the heating against the hat functions (≥ 0) stays
-    # exact, so the heat θ receives is the viscous power 2ηγ̇² of the budget. Measured (S1 at D = 0,
-    # V = 40, t = 100): the Simpson (consistent) mass went below θ = 0 (−1.6e-5 at t = 9.2) and the
-    # trapezoid for both halves left the start-up's energy residual at 9e-3.
-    heat_on_quad: bool = False
+    tbasis: skfem.CellBasis | None = None  # θ's own basis (DG P2: a local θ at P2), else None
 
     @property
     def mobile(self) -> bool:
@@ -228,11 +222,18 @@ def build_problem(
         # consistent θ mass: measured 4x fewer Jacobians on the S1 band than lumped
         cbn, dbn = cb, db
     else:  # lumped (Gauss–Lobatto) θ mass: a consistent P2 mass let θ dip below 0 at wave fronts
-        # (a DG P1 θ at P2: the trapezoid lumps its mass and decay at the element ends, and the
-        # heating goes on the Gauss points, `heat_on_quad`; see `GapProblem.heat_on_quad`)
-        lob = lobatto(1 if theta_dg else k)
-        cbn = skfem.CellBasis(gmesh.mesh, ec, quadrature=lob)
-        dbn = skfem.CellBasis(gmesh.mesh, ed, quadrature=lob)
+        cbn = skfem.CellBasis(gmesh.mesh, ec, quadrature=lobatto(k))
+        dbn = skfem.CellBasis(gmesh.mesh, ed, quadrature=lobatto(k))
+    # a local θ at P2 (D = 0): DG P2, lumped by Simpson as the continuous P2 θ (its mass diagonal and
+    # positive, its heating at the nodes, exact for P2's γ̇²); a DG P1 θ in ε's space had either a
+    # consistent mass (θ < 0, QA 11c) or, lumped with the heating on the Gauss points, h² with 2–5×
+    # P1's error on smooth flows (QA 12b), where this one agrees with the continuous θ to 1e-7
+    et = skfem.ElementDG(skfem.ElementLineP2()) if theta_dg and k == 2 else None
+    tb = skfem.Basis(gmesh.mesh, et, intorder=io) if et is not None else None
+
+    def tb_at(quadrature):  # θ's DG P2 basis at another point set (None: θ in ε's or v's space)
+        return None if et is None else skfem.CellBasis(gmesh.mesh, et, quadrature=quadrature)
+
     dbe = skfem.CellBasis(gmesh.mesh, ed, quadrature=endq)
     midq = (np.array([[0.5]]), np.array([1.0]))
     acc = accumulator_names(m)
@@ -247,12 +248,14 @@ def build_problem(
         mobile=mobile,
         accumulators_last=accumulators_last,
         theta_dg=theta_dg,
+        theta_basis=tb,
     )
+    tbn = tb_at(lobatto(k))
     ops = assemble(
         cb,
         db,
         dbe,
-        dbn if theta_dg else cbn,
+        tbn if tbn is not None else (dbn if theta_dg else cbn),
         lay,
         gmesh.h,
         rho=m.rho,
@@ -260,7 +263,7 @@ def build_problem(
         D=m.meso.D,
         D_e=m.strain_diffusion,
     )
-    quad = point_set(cb, db, lay)
+    quad = point_set(cb, db, lay, tbasis=tb)
     sq = _scales(m, quad.y)
     if m.density is not None and not mobile and _varies_in_elements(sq.K, quad):
         kbar = quad.per_element(sq.K) / gmesh.h
@@ -271,12 +274,12 @@ def build_problem(
         ops, quad = modulus_weighted_strain_rows(
             ops, quad, sq.K, lay, owner_mean, float(m.strain_diffusion)
         )
-    ends = point_set(cbe, dbe, lay, weighted=False)
+    ends = point_set(cbe, dbe, lay, weighted=False, tbasis=tb_at(endq))
     mids = None
     if k == 2:  # the mid-element dofs, written to the VTU frames beside the vertices
         cbm = skfem.CellBasis(gmesh.mesh, ec, quadrature=midq)
         dbm = skfem.CellBasis(gmesh.mesh, ed, quadrature=midq)
-        mids = point_set(cbm, dbm, lay, weighted=False)
+        mids = point_set(cbm, dbm, lay, weighted=False, tbasis=tb_at(midq))
     dens = None
     if mobile:  # consistent P_k mass on the Q rows: ∫∂_tQ φ (tegap.gap.density)
         from tegap.gap.assemble import embed, mass
@@ -293,8 +296,8 @@ def build_problem(
         ops=ops,
         quad=quad,
         ends=ends,
-        nodal=quad if cbn is cb else point_set(cbn, dbn, lay),
-        heat_on_quad=theta_dg and k == 2,
+        nodal=quad if cbn is cb else point_set(cbn, dbn, lay, tbasis=tbn),
+        tbasis=tb,
         sq=sq,
         se=_scales(m, _inward(ends)),
         drive=DriveSignal.from_config(case.drive, scale),

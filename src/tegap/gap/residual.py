@@ -11,9 +11,8 @@ The wall stress σ(L) is the consistent reaction (the v(L) row before it is repl
 power balance holds to round-off. Energy accumulators (MODEL.md §2.7, docs/ARCHITECTURE.md):
 The θ mass and reaction use the point set `P.nodal` (P1: the Gauss quadrature, consistent mass, unless
 the healing length is unresolved; P2: the Gauss–Lobatto points, lumped mass, see
-`tegap.gap.spaces.lobatto`), and so do E_m and the meso terms; a DG θ at P2 has its heating
-r_m h f²γ̇² (and the lost heating) on the main quadrature instead (`GapProblem.heat_on_quad`).
-Accumulators:
+`tegap.gap.spaces.lobatto`; a local θ at P2 is DG P2 on the same points), and so do E_m and the
+meso terms. Accumulators:
     ∂_t q = ∫ D per term (over each element for IDA's banded difference quotients, over the gap
     for the analytic Newton),  ∂_t W = V σ(L),  ∂_t Q_wall = ½A · (θ-row reaction).
 All pointwise physics comes from `MaterialModel` at the quadrature points.
@@ -101,8 +100,7 @@ class Residual:
             fwd += [qn.dV, qn.T]
         self._fwd = sp.vstack(fwd).tocsr()
         bwd = [P.ops.M, P.ops.K, q.dV_T, -q.E_T] + ([-q.Ed_T] if self.corot else [])
-        theta_rows = [-qn.T_T] + ([-q.T_T] if P.heat_on_quad else [])  # decay; heating apart
-        self._bwd = sp.hstack(bwd + theta_rows).tocsr()
+        self._bwd = sp.hstack(bwd + [-qn.T_T]).tocsr()
         self._buf = np.zeros(self._bwd.shape[1])  # reused by every evaluation
         self.last: dict = {}  # wall diagnostics of the latest evaluation (sigma_L)
         self.calls = 0  # residual evaluations requested by IDA (one per Newton iteration)
@@ -167,11 +165,7 @@ class Residual:
         gd, th, e, ed, st, g = f["gd"], f["th"], f["e"], f["ed"], f["st"], f["g"]
         re, rd = strain.rates(e, ed, gd, g, self.corot)
         qn = P.nodal  # θ mass/reaction quadrature (Gauss for P1, lumped Gauss–Lobatto for P2)
-        if P.heat_on_quad:  # a DG θ at P2: decay at the lumped nodes, heating on the Gauss points
-            reac, _ = m.theta_decay(thn, derivatives=False)
-            heat, _, _ = m.theta_heating(th, gd, derivatives=False)
-        else:
-            reac, _, _ = m.theta_local(thn, gdn, derivatives=False)
+        reac, _, _ = m.theta_local(thn, gdn, derivatives=False)
         s = None
         if P.sources is not None:
             s = P.sources(t, q.y)
@@ -180,10 +174,7 @@ class Residual:
             if "theta" in s:
                 reac = reac + P.sources(t, qn.y)["theta"]
         o = 2 * n
-        parts = [st["sig"], re] + ([rd] if self.corot else []) + [reac]
-        if P.heat_on_quad:
-            parts.append(heat)
-        for part in parts:
+        for part in [st["sig"], re] + ([rd] if self.corot else []) + [reac]:
             buf[o : o + len(part)] = part
             o += len(part)
         r = self._bwd @ buf
@@ -220,9 +211,8 @@ class Residual:
         rate_of("dissipated_elastic", q.accumulate(diss["elastic"], pe))
         dn = diss if self._nodal_is_quad else m.meso_dissipation(thn, gdn)
         rate_of("dissipated_meso", qn.accumulate(dn["meso"], pe))
-        if "heating_lost" in acc:  # where the heating is evaluated
-            hq, dh = (q, diss) if P.heat_on_quad else (qn, dn)
-            rate_of("heating_lost", hq.accumulate(dh["heating_lost"], pe))
+        if "heating_lost" in acc:
+            rate_of("heating_lost", qn.accumulate(dn["heating_lost"], pe))
         if "aging_source" in acc:
             src = m.aging_source(e, ed, th, q.T @ ypm, sq.K)
             rate_of("aging_source", q.accumulate(src, pe))

@@ -47,9 +47,8 @@ def lobatto(order: int) -> tuple[np.ndarray, np.ndarray]:
 
     The P2 θ equation uses it for its mass and reaction terms: the mass is then diagonal (lumped) and
     the reaction −r_m h(θ)(θ − f²γ̇²) acts at the θ dofs, which keeps θ ≥ 0 where a consistent P2 mass
-    let θ dip below zero (−5e-8 near a shear-wave front). A DG P1 θ at P2 (D = 0) takes the trapezoid
-    (order 1's points) for its mass and decay, and its heating stays on the Gauss points
-    (`GapProblem.heat_on_quad`). P1 keeps the consistent mass and Gauss points
+    let θ dip below zero (−5e-8 near a shear-wave front); a local θ at P2 (D = 0) is DG P2 on the same
+    points (`GapProblem.tbasis`). P1 keeps the consistent mass and Gauss points
     where the healing length is resolved (lumping it cost 4–5x more Jacobian evaluations on the S1
     band) and lumps otherwise (`tegap.gap.problem.lumped_theta_p1`; D = 0 took θ to −4e-3 at a band
     edge).
@@ -112,6 +111,7 @@ def build_layout(
     mobile: bool = False,
     accumulators_last: bool = False,
     theta_dg: bool = False,
+    theta_basis: skfem.CellBasis | None = None,
 ) -> Layout:
     """Assign global indices by sorting every unknown by (position, rank).
 
@@ -164,10 +164,14 @@ def build_layout(
         downer[dbasis.element_dofs[i]] = np.arange(ne)
     dpos = mid[downer]
     dnames = ["eps", "eps_d"] if corotational else ["eps"]
-    if theta_dg:  # θ with ε's DG dofs, ranked before them (as the continuous θ before ε)
-        keys_pos.append(dpos)
-        keys_rank.append(np.full(nd, _RANK["theta"]))
-        tags.append(("theta", nd))
+    if theta_dg:  # a DG θ (ε's dofs, or `theta_basis`'s), ranked before ε's, in its element
+        tb = dbasis if theta_basis is None else theta_basis
+        towner = np.empty(tb.N, dtype=int)
+        for i in range(tb.element_dofs.shape[0]):
+            towner[tb.element_dofs[i]] = np.arange(ne)
+        keys_pos.append(mid[towner])
+        keys_rank.append(np.full(tb.N, _RANK["theta"]))
+        tags.append(("theta", tb.N))
     for name in dnames:
         keys_pos.append(dpos)
         keys_rank.append(np.full(nd, _RANK[name]))
@@ -300,13 +304,19 @@ class PointSet:
 
 
 def point_set(
-    cbasis: skfem.CellBasis, dbasis: skfem.CellBasis, layout: Layout, weighted: bool = True
+    cbasis: skfem.CellBasis,
+    dbasis: skfem.CellBasis,
+    layout: Layout,
+    weighted: bool = True,
+    tbasis: skfem.CellBasis | None = None,
 ) -> PointSet:
-    """Evaluation operators of a pair of bases that share one quadrature."""
+    """Evaluation operators of the bases (sharing one quadrature): v in `cbasis`, ε in `dbasis`, θ
+    in `tbasis` if given (a DG P2 θ), else in ε's DG space (`layout.theta_dg`) or in P_k."""
     n = layout.n
     V = _eval_matrix(cbasis, layout.v, n, False)
     dV = _eval_matrix(cbasis, layout.v, n, True)
-    tbasis = dbasis if layout.theta_dg else cbasis  # θ in P_k, or in ε's DG P_{k−1} (D = 0)
+    if tbasis is None:
+        tbasis = dbasis if layout.theta_dg else cbasis  # θ in P_k, or ε's DG P_{k−1} (D = 0)
     T = _eval_matrix(tbasis, layout.theta, n, False)
     dT = _eval_matrix(tbasis, layout.theta, n, True)
     E = _eval_matrix(dbasis, layout.eps, n, False)

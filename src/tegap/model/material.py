@@ -147,16 +147,6 @@ class MaterialModel:
         m = self.material.meso
         return meso.local_rate(theta, gamma_dot, m.r_m, m.f, m.T1, derivatives)
 
-    def theta_decay(self, theta, derivatives: bool = True):
-        """(−r_m h θ, its θ-derivative): `theta_local` without the heating."""
-        m = self.material.meso
-        return meso.decay_rate(theta, m.r_m, m.T1, derivatives)
-
-    def theta_heating(self, theta, gamma_dot, derivatives: bool = True):
-        """(r_m h f²γ̇², its θ and γ̇ derivatives): `theta_local` without the decay."""
-        m = self.material.meso
-        return meso.heating_rate(theta, gamma_dot, m.r_m, m.f, m.T1, derivatives)
-
     # ---------------------------------------------------------------- energy
     def elastic_energy(self, eps, eps_d, theta, K_scale: ArrayLike = 1.0) -> np.ndarray:
         K, _ = self.modulus(theta, K_scale)

@@ -39,43 +39,6 @@ def local_rate(
     return val, -r_m * (dh * drive + h), 2.0 * r_m * f * f * gd * h
 
 
-def decay_rate(
-    theta: ArrayLike, r_m: float, T1: float | None = None, derivatives: bool = True
-) -> tuple[np.ndarray, np.ndarray | None]:
-    """(−r_m h θ, its θ-derivative): the relaxation half of `local_rate` (Eq. (8) / (41)); the
-    derivative None unless `derivatives`. `local_rate` stays the fused form (one pass over the
-    arrays, on every residual of the continuous θ); a unit test holds the two halves to it."""
-    theta = np.asarray(theta, dtype=float)
-    if T1 is None:
-        return -r_m * theta, (np.full(theta.shape, -r_m) if derivatives else None)
-    den = theta + T1 * T1
-    h = theta / den
-    if not derivatives:
-        return -r_m * h * theta, None
-    return -r_m * h * theta, -r_m * (T1 * T1 / den**2 * theta + h)
-
-
-def heating_rate(
-    theta: ArrayLike,
-    gamma_dot: ArrayLike,
-    r_m: float,
-    f: float = 1.0,
-    T1: float | None = None,
-    derivatives: bool = True,
-) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
-    """(r_m h f²γ̇², its θ-derivative, its γ̇-derivative): the viscous-heating half of `local_rate`,
-    so that `local_rate` = `decay_rate` + `heating_rate` (Eq. (8) / (41))."""
-    theta = np.asarray(theta, dtype=float)
-    gd = np.asarray(gamma_dot, dtype=float)
-    src = r_m * f * f * gd * gd
-    h = heating_weight(theta, T1)
-    val = h * src
-    if not derivatives:
-        return val, None, None
-    dh = np.zeros_like(theta) if T1 is None else T1 * T1 / (theta + T1 * T1) ** 2
-    return val, dh * src, 2.0 * r_m * f * f * gd * h
-
-
 def heating_weight(theta: ArrayLike, T1: float | None) -> np.ndarray:
     """h(θ): the fraction of the viscous heating that reaches θ (1 except for Eq. (41))."""
     theta = np.asarray(theta, dtype=float)

@@ -48,9 +48,9 @@ def theta_zero_refusal(path: str, value) -> CaseError:
 
 def discontinuous_theta(case: s.Case) -> bool:
     """Whether the gap's θ is discontinuous (`gap.theta_space`: ε's DG P0 at P1, DG P2 at P2). With
-    D = 0 Eq. (8) is local: θ jumps where γ̇ does (a material contrast, a band edge), which a continuous θ cannot
-    follow: it carries the heating into the next element across the jump, and the flow spreads 2–3
-    elements (QA 11a: a λ band under stress, wall velocity +8.5 / 4.3 / 2.1 % at 40 / 80 / 160 P1
+    D = 0 Eq. (8) is local: θ jumps where γ̇ does (a material contrast, a band edge), which a
+    continuous θ cannot follow: it carries the heating into the next element across the jump, and
+    the flow spreads 2–3 elements (QA 11a: a λ band under stress, wall velocity +8.5 / 4.3 / 2.1 % at 40 / 80 / 160 P1
     elements against a cell-centred reference that is mesh-independent; 19.42952 with the DG θ at all
     three). `auto`: discontinuous where D = 0, no wall T_m is given (a Dirichlet θ needs a node), ρ₂
     is frozen or absent (the mobile Q rows are built for a P_k θ), and `gap.theta_mass` is left at

@@ -125,7 +125,7 @@ def test_energy_bookkeeping_layout_and_error_test():
     """Analytic Newton: one accumulator per term, after the fields, out of IDA's error test (their
     atol is QUADRATURE_ATOL); the difference-quotient layout keeps one per element in the band and
     every unknown in the error test."""
-    from tegap.gap.stepper import QUADRATURE_ATOL, atol_vector
+    from tegap.gap.tolerances import QUADRATURE_ATOL, atol_vector
 
     case = _case()
     P = build_problem(case)

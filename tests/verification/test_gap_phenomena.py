@@ -163,7 +163,7 @@ def test_s3_stress_follows_the_width():
 def test_s3_small_viscosity_limit():
     """S3 holds for η → 0: at η = 0.00125 (K/η = 800) the band's σ is within 0.1% of the condition.
     At atol 1e-13 this rate-controlled case fails at t = 52.65 ("convergence tests failed", field v:
-    IDA's error test on the algebraic v, `tegap.gap.stepper.atol_vector`; black-box QA round 4);
+    IDA's error test on the algebraic v, `tegap.gap.tolerances.atol_vector`; black-box QA round 4);
     README names the remedies, of which atol 1e-11 is used here."""
     from tegap.config import case_from_dict
 

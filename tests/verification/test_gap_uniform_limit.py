@@ -251,7 +251,7 @@ def test_static_yield_case_on_the_gap_at_its_own_tolerance():
     """`static-yield.yaml` (quartic, stress ramp from T_m = 0, K/η = 100) with solver: gap at its
     rtol 1e-10: the yield time and state equal the uniform core's, and it takes a few thousand steps.
     It took 89 299 steps (93 s) at rtol 1e-8 and did not finish in 5 min at 1e-10 while v's error test
-    asked for more than ε's tolerance allows it (`tegap.gap.stepper.atol_vector`); now 4518 steps."""
+    asked for more than ε's tolerance allows it (`tegap.gap.tolerances.atol_vector`); now 4518 steps."""
     from pathlib import Path
 
     from tegap import uniform

@@ -1,4 +1,4 @@
-"""v's absolute tolerance is not asked below its round-off (`tegap.gap.stepper.velocity_roundoff`).
+"""v's absolute tolerance is not asked below its round-off (`tegap.gap.tolerances.velocity_roundoff`).
 
 Rate control without inertia: v is algebraic, set by γ̇ = (σ − Kε)/η, so one ulp of σ^e moves v by
 ~2L·ε_mach·σ/η (3.6e-13 here, σ ≈ 0.1). The shipped narrow band (K/η = 200, L = 40, V = 0.2,

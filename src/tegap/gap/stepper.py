@@ -16,7 +16,6 @@ Events (root functions, evaluated once per step and during root finding):
 from __future__ import annotations
 
 import logging
-import math
 import time as _time
 from dataclasses import dataclass, field
 
@@ -29,13 +28,13 @@ from tegap.gap.initial import yield_point
 from tegap.gap.newton import BandNewton
 from tegap.gap.problem import GapProblem, no_flow_rate
 from tegap.gap.residual import FieldError, Residual
+from tegap.gap.tolerances import atol_vector, velocity_scale
 
 log = logging.getLogger(__name__)
 
 ROOT_RETURN = 2
 IDA_TOO_MUCH_WORK = -1  # IDA_TOO_MUCH_WORK: time.max_steps reached before tout
 _TINY = float(np.finfo(float).tiny)  # a root function's stand-in for exactly 0 (`_make_events`)
-QUADRATURE_ATOL = 1e30  # an absolute tolerance that takes an unknown out of IDA's error test
 FIELD_NAMES = {
     "theta": "T_m",
     "v": "v",
@@ -117,111 +116,6 @@ def _locate(P: GapProblem, y, yp, rtol, atol) -> tuple[float | None, str | None]
         sc[lay.field == "energy"] = -1.0
         i = int(np.argmax(sc))
     return float(lay.pos[i]), FIELD_NAMES.get(lay.field[i], lay.field[i])
-
-
-def _stress_velocity(P: GapProblem, sigma: float) -> float:
-    """The wall velocity a stress drives: L·σ/η, or σ/√(ρK) (the elastic wave's) without η."""
-    m = P.model.material
-    if m.eta > 0:
-        return P.mesh.L * sigma / m.eta
-    return sigma / math.sqrt(m.rho * P.model.K) if m.rho > 0 else 0.0
-
-
-def velocity_scale(P: GapProblem) -> float:
-    """V_ref: the drive's largest wall velocity (rate control) or the velocity its largest stress drives
-    (stress control: L·Σ_max/η, Σ_max/√(ρK) without η); with no drive 1 in the case's units. (QA 9a: a
-    stress taken for a velocity with η = 0 made the steps depend on the stress unit. With no drive the
-    velocity the initial stress K·max|ε(0)| drives, L·Kε/η, was tried: a stopped gap relaxing a 1e-5
-    pre-strain then failed IDACalcIC in every unit, so the fixed 1 stays — unit-dependent, README.)"""
-    mag = P.drive.magnitude()
-    v_ref = mag if P.control == "rate" else _stress_velocity(P, mag)
-    return v_ref if np.isfinite(v_ref) and v_ref > 0 else 1.0
-
-
-ROUNDOFF_ULPS = 10.0  # v's tolerance floor in units of the velocity one ulp of stress drives
-
-
-def velocity_roundoff(P: GapProblem, k_max: float) -> float:
-    """The velocity a round-off of the elastic stress drives across a quasi-static gap (ρ = 0, v
-    algebraic), times `ROUNDOFF_ULPS`: γ̇ = (σ − σ^e)/η, where σ and σ^e carry ε_mach·σ_ref, so
-    v = 2∫γ̇ dy carries ~ 2L·ε_mach·σ_ref/η. σ_ref is the flow stress at the drive's apparent rate
-    V_ref/(2L) (`tegap.model.steady.flow_stress`, at every point's K(ρ₂), λ(ρ₂)), but at most K·k_max
-    (a strain of order 1: the low-rate branch of a thixotropic flow curve is far above what a band
-    holds). A stiff small-strain material (K = 1e7 in the Fig. 1 flow curve, ε ~ 1e-6) has so far
-    less round-off than K·ε_mach.
-
-    Measured (the shipped narrow band with D = 0, K/η = 200, L = 40, V = 0.2, atol 1e-13): v's
-    atol·V_ref = 2e-14 lies below its round-off (σ_ref = 0.1: 3.6e-12 with the factor 10); IDA's
-    error test on v failed at t = 170 / 196 / 54 at 80 / 160 / 640 elements, and every mesh runs to
-    t = 400 with the floor, σ = 0.050125000040 (analytic 0.050125). QA 12a: a cap of the floor at
-    rtol·V_ref (this function's first form) left small-V and tight-rtol runs failing on v (K/η = 1e4,
-    V = 1e-3, rtol 1e-10; a narrow band at rtol 1e-12). The floor is below atol·V_ref on every
-    shipped case but the narrow band, and on the benchmark's whole ladder."""
-    from tegap.model import steady
-
-    m = P.model.material
-    L = P.mesh.L
-    K_s, lam_s = np.broadcast_arrays(np.asarray(P.sq.K, float), np.asarray(P.sq.lam, float))
-    gd_ref = np.full(K_s.shape, velocity_scale(P) / (2.0 * L))
-    with np.errstate(over="ignore", invalid="ignore"):
-        flow = np.abs(np.asarray(steady.flow_stress(P.model, gd_ref, K_s, lam_s)))
-    sig_ref = P.model.K * k_max
-    if flow.size and np.all(np.isfinite(flow)):
-        sig_ref = min(sig_ref, float(np.max(flow)))
-    return ROUNDOFF_ULPS * 2.0 * L * sig_ref * np.finfo(float).eps / m.eta
-
-
-def atol_vector(P: GapProblem) -> np.ndarray:
-    """Absolute tolerances per unknown: `time.atol` is in the units of ε (dimensionless) and θ; the
-    velocities get `atol`·V_ref, V_ref the drive's largest wall velocity (rate control) or L·Σ_max/η
-    (stress control).
-
-    Measured (S1 band, 400 P1 elements, V = 40, rtol 1e-6, atol 1e-9): with the same absolute atol on v
-    as on ε, IDA's error test on the algebraic velocities of the solid (v is set by ε through
-    γ̇ = (σ − Kε)/η, so δv ~ (LK/η)·δε ≫ atol) failed step after step: 11 828 steps, 22 285 Jacobians,
-    176 s; with atol·V on v: 743 steps, 45 Jacobians, 0.7 s, the same wall stress to 5e-9 relative and
-    an energy residual of 3.6e-8.
-
-    Stress control with quasi-static momentum (ρ = 0, v algebraic): v also gets at least the error that
-    the tolerance of ε already allows it, δv = 2L·δσ^e/η with δσ^e = rtol·Σ_max + K·atol. Asking v for
-    more made IDA's steps collapse (its error estimate of an algebraic unknown at a thousandth of its
-    amplified scale; SUNDIALS' IDASetSuppressAlg, which scikit-sundae does not expose, exists for
-    this) and made the consistent initial values fail. Measured: `static-yield.yaml` with solver: gap
-    (K/η = 100) at rtol 1e-7: 16 779 steps, 30 704 Jacobians, 18 s → 887, 38, 0.25 s; at its own
-    rtol 1e-10: > 5 min → 1.3 s, yield at t = 27.40650748 (uniform core 27.40650744); a stress
-    protocol on the gap that failed at t = 0 (IDACalcIC) for some t_end now runs; creep-banding's V
-    moved by 9e-11. Not under rate control: there v's test is what keeps γ̇ in a band accurate (the
-    wall T_m of the bench transient at rtol 3e-4: probe error 9.9e-5 with it, 4.9e-4 without; with
-    rtol·V_ref as v's atol, as the peer has it, the quick bench's P2 transient needed rtol 3e-5 for
-    the probe target instead of 1e-4). Without inertia v's atol is never below its round-off
-    (`velocity_roundoff`): the narrow band at η = 0.00125 (K/η = 800, rtol 1e-7, atol 1e-13), which
-    failed on v at t = 49, now runs.
-
-    The energy bookkeeping (one accumulator per term, wall work and heat: `field == "energy"`) is
-    left out of the error test (`QUADRATURE_ATOL`), as IDAS leaves out quadratures by default: no
-    other unknown reads them, so they only follow the steps the fields choose, integrated at the same
-    order. In the error test, a gap integral of 10² – 10³ (energy units) at rtol 1e-10 asked for a
-    local error the sum's own round-off exceeds (the stationary band with BDF order 5 failed).
-    """
-    tm = P.case.time
-    a = np.full(P.layout.n, tm.atol)
-    if tm.atol_theta is not None:  # θ's own scale (README "Solvers and numerics", QA 8a)
-        a[P.layout.field == "theta"] = tm.atol_theta
-    m = P.model.material
-    mag = P.drive.magnitude()
-    v_ref = velocity_scale(P)
-    is_v = P.layout.field == "v"
-    a[is_v] *= v_ref
-    k_max = float(np.max(P.sq.K)) if P.sq.K.size else 1.0
-    if m.rho == 0 and m.eta > 0:
-        a[is_v] = np.maximum(a[is_v], velocity_roundoff(P, k_max))
-    if m.rho == 0 and m.eta > 0 and P.control == "stress":
-        implied = 2.0 * P.mesh.L * (tm.rtol * mag + P.model.K * k_max * tm.atol) / m.eta
-        if np.isfinite(implied) and implied > 0:
-            a[is_v] = np.maximum(a[is_v], implied)
-    if not P.layout.acc_per_element:
-        a[P.layout.field == "energy"] = QUADRATURE_ATOL
-    return a
 
 
 class Stepper:

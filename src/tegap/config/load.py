@@ -11,7 +11,7 @@ from typing import Any, Union
 
 import yaml
 
-from tegap.config import checks, solver_rules
+from tegap.config import case_checks, checks, solver_rules
 from tegap.config import raw as raw_rules
 from tegap.config.schema import YAML_NAMES, Case, DensityLaw, Profile, Sweep, is_finite_number
 from tegap.errors import CaseError, nearest
@@ -432,7 +432,7 @@ def case_from_dict(
         raw = raw_rules.fill_time(raw)
         raw_rules.check_raw(raw)
         case = build(Case, raw, "")
-        checks.check_case(case)
+        case_checks.check_case(case)
         case = solver_rules.resolve_defaults(case)
     except CaseError as exc:
         raise exc.with_file(source or "<case>") from None

@@ -209,3 +209,42 @@ def test_a_small_initial_T_m_under_stress_is_kept():
     gd_ref = (sigma - K * sol.y[0, -1]) / eta
     assert gd_ref < 0.01  # the reference stays near rest
     assert fin.final["gamma_dot"] == pytest.approx(gd_ref, rel=1e-4, abs=0.0)
+
+
+def _stopped_gap(per_s: float) -> dict:
+    """A stopped gap (rate control, V = 0) relaxing an uneven pre-strain from T_m = 0 (QA 9a N3b);
+    one time unit is 1/per_s seconds (per_s = 1: seconds, 1/3600: hours). Power law 1/τ = λ T_m^n with
+    T_m a rate (f = 1): λ has units time^(n−1), so it is λ·per_s^(n−1) in the new unit."""
+    n = 0.5
+    return {
+        "name": "relax-rest",
+        "solver": "gap",
+        "material": {
+            "K": 1.0,
+            "eta": 0.01 * per_s,
+            "relaxation": {"law": "power", "n": n, "lambda": 1.0 * per_s ** (n - 1.0)},
+            "meso": {"r_m": 1.0 / per_s},
+        },
+        "gap": {"L": 1.0, "elements": 20},
+        "drive": {"control": "rate", "value": 0.0},
+        "initial": {"eps_e": {"type": "step", "y0": 0.5, "left": 1e-5, "right": 0.0}, "T_m": 0.0},
+        "time": {"t_end": 5.0 * per_s, "rtol": 1e-8, "atol": 1e-14, "atol_theta": 1e-22 / per_s**2},
+        "output": {"times": {"count": 3}},
+    }
+
+
+def test_stopped_gap_velocity_tolerance_does_not_depend_on_the_time_unit():
+    """With no drive, v's absolute tolerance was atol·1 in the case's velocity unit (QA 9a N3b): the
+    same relaxation took 2361 steps in s and 2841 in h, and ended 5e-10 apart. v's scale is now the
+    velocity the initial stress K·max|ε(0)| drives, L·Kε/η. Expected: the run in seconds (the same
+    physics), step for step."""
+    from tegap import gap
+
+    runs = {}
+    for per_s in (1.0, 1.0 / 3600.0):
+        fin = gap.solve(case_from_dict(_stopped_gap(per_s)), Recorder())
+        runs[per_s] = (fin.final["wall_stress"], fin.stats["steps"])
+    (sig_s, steps_s), (sig_h, steps_h) = runs[1.0], runs[1.0 / 3600.0]
+    assert sig_s > 1e-7  # a pre-strain of 1e-5 relaxing, not a gap at rest
+    assert sig_h == pytest.approx(sig_s, rel=1e-12, abs=0.0)
+    assert steps_h == steps_s

@@ -12,6 +12,7 @@ import math
 
 import numpy as np
 
+from tegap.config.solver_rules import profile_max
 from tegap.gap.problem import GapProblem
 
 QUADRATURE_ATOL = 1e30  # an absolute tolerance that takes an unknown out of IDA's error test
@@ -27,12 +28,16 @@ def _stress_velocity(P: GapProblem, sigma: float) -> float:
 
 def velocity_scale(P: GapProblem) -> float:
     """V_ref: the drive's largest wall velocity (rate control) or the velocity its largest stress drives
-    (stress control: L·Σ_max/η, Σ_max/√(ρK) without η); with no drive 1 in the case's units. (QA 9a: a
-    stress taken for a velocity with η = 0 made the steps depend on the stress unit. With no drive the
-    velocity the initial stress K·max|ε(0)| drives, L·Kε/η, was tried: a stopped gap relaxing a 1e-5
-    pre-strain then failed IDACalcIC in every unit, so the fixed 1 stays — unit-dependent, README.)"""
+    (stress control: L·Σ_max/η, Σ_max/√(ρK) without η); with no drive the velocity the initial stress
+    K·max|ε(0)| drives (L·Kε/η); with nothing at all 1 (nothing moves then). (QA 9a: a stress taken for
+    a velocity with η = 0 made the steps depend on the stress unit. With no drive the fixed 1 made v's
+    atol depend on the velocity unit: a stopped gap relaxing a 1e-5 pre-strain took 2361 steps in s
+    and 2841 in h. L·Kε/η then failed IDACalcIC in every unit; with v's round-off floor
+    (`velocity_roundoff`) it runs, step for step alike in s, ms and h, at atol 1e-9 to 1e-16.)"""
     mag = P.drive.magnitude()
     v_ref = mag if P.control == "rate" else _stress_velocity(P, mag)
+    if not (np.isfinite(v_ref) and v_ref > 0):  # no drive: the velocity the initial stress drives
+        v_ref = _stress_velocity(P, P.model.K * profile_max(P.case.initial.eps_e))
     return v_ref if np.isfinite(v_ref) and v_ref > 0 else 1.0
 
 

@@ -90,24 +90,35 @@ def preflight(case: Case) -> list[str]:
     Only where a start can meet either (a quartic energy, or a critical start under stress control):
     a gap problem is built for it."""
     kind = choose_solver(case)
+    branch = uniform_notes(case, kind)
     quartic = case.material.elasticity.law == "quartic"
     stress_critical = case.initial.critical and case.drive.control == "stress"
     if kind == "flow_curve" or not (quartic or stress_critical):
-        return []
+        return branch
     if kind == "uniform":
         from tegap.uniform.core import preflight as start_check
     else:
         from tegap.gap.solve import preflight as start_check
     found = start_check(case)
     if found is None:
-        return []
+        return branch
     where = f" at y = {found['y']:.4g}" if found.get("y") is not None else ""
-    return [
+    return branch + [
         f"the start lies outside the yield circle of the quartic energy (r = {found['radius']:.4g} "
         f"r_Y{where}, Eq. (18)): elasticity is lost there, and the run reports static_yield at "
         "t = 0 and stops (a critical start takes the steady state inside the circle when there is "
         "one, else rest)"
     ]
+
+
+def uniform_notes(case: Case, kind: str) -> list[str]:
+    """Notes on a uniform run's held rates where the steady flow curve falls (homogeneous flow is
+    unstable there: `tegap.uniform.stability`)."""
+    if kind != "uniform":
+        return []
+    from tegap.uniform.stability import decreasing_branch_notes
+
+    return decreasing_branch_notes(case)
 
 
 def _solver_fn(kind: str):
@@ -147,7 +158,7 @@ def run_case(
         if done is not None:
             return done
     writer = OutputObserver(out, case, __version__, resume=resume)
-    notes = case_notes(case)
+    notes = case_notes(case) + uniform_notes(case, kind)
     for note in notes:
         log.warning("%s: %s", case.name, note)
     if notes:

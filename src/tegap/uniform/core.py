@@ -23,6 +23,7 @@ from tegap.model.material import MaterialModel, uniform_density_material
 from tegap.results import UNIFORM_COLUMNS, UNIFORM_EXTRA, Final, Frame, RunMeta
 from tegap.sundials_output import captured
 from tegap.uniform.integrate import Stats, integrate_leg
+from tegap.uniform.stability import SofteningWatch
 from tegap.uniform.steady import initial_state
 from tegap.uniform.system import UniformSystem
 
@@ -159,9 +160,11 @@ def solve(case, observer) -> Final:
     stats = Stats()
     drift = [0.0]
     event_fn = _yield_event(system, case)
+    watch = SofteningWatch(case)
 
     def emit(t: float, yk: np.ndarray, system: UniformSystem = system) -> None:
         sc = frame_scalars(system, t, yk, budget)
+        watch.see(t, sc["gamma_dot"], sc["sigma"])
         if system.lay.stress:
             d = abs(sc["sigma_e"] + system.eta * sc["gamma_dot"] - sc["sigma"])
             # relative to max|Σ| of the drive: |Σ(t)| made round-off look large where Σ crosses 0 (QA 9b)
@@ -215,6 +218,10 @@ def solve(case, observer) -> Final:
         if not failure.stats:
             failure.stats = stats.as_dict()
         raise
+    softening = watch.report()
+    if softening is not None:
+        extra["homogeneous_unstable"] = softening
+        log.warning("%s: %s", case.name, softening["warning"])
     return _finish(last_system, budget, y, t_last, stats, wall0, drift[0], extra, observer)
 
 

@@ -285,3 +285,27 @@ def test_fig7_sweep_only_when_its_reference_is_shared(tmp_path, etas, drawn):
     assert [f.name for f in files] == (["sweep_fig7.png"] if drawn else [])
     if drawn:
         assert_png(files[0])
+
+
+def test_sweep_axis_labels_carry_the_units_of_what_they_show():
+    """QA 13a: band rates, d_lever and every energy term were labelled '(dimensionless)'. A rate is
+    1/time, a length is in L's units, an energy per wall area in K·L; only ratios are unitless."""
+    from tegap.plots.sweep import _ylabel
+
+    for col in ("gamma_dot_band", "gamma_dot_max", "gamma_dot_solid"):
+        assert _ylabel(f"analysis.band_width.{col}").endswith("(1/time)")
+    assert _ylabel("analysis.band_width.d_lever").endswith("(length units of L)")
+    for col in (
+        "E",
+        "E_el",
+        "E_m",
+        "work_in",
+        "dissipated_elastic",
+        "dissipated_meso",
+        "residual_abs",
+    ):
+        label = _ylabel(f"energy.{col}")
+        assert "K·L" in label and "dimensionless" not in label
+    assert "dimensionless" in _ylabel("energy.residual")  # relative
+    assert "dimensionless" in _ylabel("analysis.band_width.threshold")  # a fraction of max γ̇
+    assert _ylabel("analysis.band_width.n_bands") == "n_bands (count)"

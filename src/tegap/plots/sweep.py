@@ -14,6 +14,10 @@ import numpy as np
 
 from tegap.plots.common import (
     LABELS,
+    LENGTH,
+    RATE,
+    STRESS,
+    TIME,
     UNITLESS,
     new_figure,
     save,
@@ -62,14 +66,39 @@ def _x_values(rows: list[dict[str, str]], param: str) -> tuple[np.ndarray, list[
     return np.array([float(cats.index(v)) for v in raw]), cats
 
 
+ENERGY = "(units of K·L: energy per wall area; of K on the uniform core)"
+_COUNTS = ("n_bands", "n_points", "points", "rates")
+_LENGTHS = ("d_lever", "interface", "y")
+_FRACTIONS = ("threshold", "r2", "yield_margin")
+
+
 def _ylabel(col: str) -> str:
-    """'final.wall_stress' → the field label with units; unknown names → 'name (dimensionless)'."""
-    last = col.rsplit(".", 1)[-1]
+    """'final.wall_stress' → the field label with units. A sweep.csv column is a summary.json scalar:
+    rates (γ̇_band, γ̇_max, …) in 1/time, lengths in L's units, energies per wall area (K·L; K per
+    volume on the uniform core), times, counts; only what is a ratio is dimensionless (QA 13a: the band
+    rates, d_lever and every energy term were labelled '(dimensionless)')."""
+    section, _, last = col.rpartition(".")
+    if section.startswith("stats") or last in _COUNTS:
+        return f"{last} (count)" if last in _COUNTS else last
+    if section.startswith("theta_min") and last == "value":
+        return LABELS["theta"]
+    if last in ("residual", "energy_residual") or last.startswith("residual_rel"):
+        return LABELS["residual"]
+    if section.startswith("energy"):
+        return f"{last} {ENERGY}"
     if last in LABELS:
         return LABELS[last]
-    if col.startswith("stats."):
-        return last
-    return f"{last} {UNITLESS}"
+    if last.startswith("gamma_dot") or last.startswith("T_m"):
+        return f"{last} {RATE}"
+    if last in _LENGTHS or last.startswith("d_"):
+        return f"{last} {LENGTH}"
+    if last.startswith("t_") or last in ("t_end", "t_reached"):
+        return f"{last} {TIME}"
+    if last.startswith("sigma"):
+        return f"{last} {STRESS}"
+    if last in _FRACTIONS:
+        return f"{last} {UNITLESS}"
+    return last
 
 
 def plot_sweep(sweep_dir: str | os.PathLike[str]) -> list[Path]:

@@ -248,3 +248,44 @@ def test_stopped_gap_velocity_tolerance_does_not_depend_on_the_time_unit():
     assert sig_s > 1e-7  # a pre-strain of 1e-5 relaxing, not a gap at rest
     assert sig_h == pytest.approx(sig_s, rel=1e-12, abs=0.0)
     assert steps_h == steps_s
+
+
+def _held_walls(upper: float | None) -> dict:
+    """T_m held at 0.5 at the lower wall (and at `upper`), D = 1, r_m = 1, L = 4, a slow wall (θ's
+    drive scale (f·γ̇_ref)² = 1.6e-9) and atol 1e-8 on θ."""
+    wall = {"lower": 0.5} | ({"upper": upper} if upper is not None else {})
+    return {
+        "name": "held",
+        "solver": "gap",
+        "material": {
+            "K": 1.0,
+            "eta": 1.0,
+            "relaxation": {"law": "constant", "tau": 1.0},
+            "meso": {"r_m": 1.0, "D": 1.0, "wall_T_m": wall},
+        },
+        "gap": {"L": 4.0, "elements": 40, "order": 2},
+        "drive": {"control": "rate", "value": 3.2e-4},
+        "initial": {"T_m": 0.5},
+        "time": {"t_end": 30.0, "rtol": 1e-6, "atol": 1e-8},
+        "output": {"times": {"count": 2}},
+    }
+
+
+def test_theta_held_by_both_walls_is_not_called_unresolved():
+    """QA 13a LOW-3: θ's scale was (f·γ̇_ref)² alone, so T_m held at 0.5 by both walls got the note
+    that atol leaves T_m unresolved. Both walls at θ_w hold θ ≥ θ_w/cosh(L/2ℓ), ℓ = √(D/r_m) (the
+    middle of D∂²θ = r_m θ; heating only adds): the steady run's least θ is that closed form."""
+    import math
+
+    from tegap import gap
+    from tegap.config.solver_rules import case_notes, held_theta_floor
+
+    both = case_from_dict(_held_walls(0.5))
+    floor = 0.25 / math.cosh(2.0)
+    assert held_theta_floor(both) == pytest.approx(floor, rel=1e-15)
+    assert not any("atol_theta" in n for n in case_notes(both))
+    assert any("atol_theta" in n for n in case_notes(case_from_dict(_held_walls(None))))
+    rec = Recorder()
+    gap.solve(both, rec)
+    theta = rec.frames[-1].point_data["theta"]
+    assert float(theta.min()) == pytest.approx(floor, rel=1e-4)  # heating (ηγ̇² ~ 1e-7) adds little

@@ -230,6 +230,19 @@ def _mobile_density_notes(case: s.Case) -> list[str]:
     return out
 
 
+def held_theta_floor(case: s.Case) -> float:
+    """The least θ a gap holds with T_m prescribed at both walls: θ_w/cosh(L/2ℓ), ℓ = √(D/r_m), the
+    middle of D∂²θ = r_m θ between walls at θ_w = min T_w² (heating only adds to it); 0 otherwise.
+    QA 13a: T_m held at 0.5 by both walls with D = 100 got the note that T_m is resolved only to 0.24
+    of (f·γ̇_ref)² = 1.7e-7, where θ ≈ 0.25 everywhere."""
+    m, g = case.material, case.gap
+    lo, hi = m.meso.wall_T_m.lower, m.meso.wall_T_m.upper
+    if g is None or lo is None or hi is None or not m.meso.D > 0 or not m.meso.r_m > 0:
+        return 0.0
+    half = 0.5 * g.L / math.sqrt(m.meso.D / m.meso.r_m)
+    return min(lo, hi) ** 2 / math.cosh(half) if half < 700.0 else 0.0
+
+
 def _tolerance_notes(case: s.Case) -> list[str]:
     """`time.atol` is one number for ε (dimensionless) and θ = T_m² (units of θ): in units where θ is
     small it resolves θ only to a large fraction of its scale (QA 8a: the shear-wave case's T_m_mean
@@ -238,7 +251,9 @@ def _tolerance_notes(case: s.Case) -> list[str]:
     if case.drive.control == "stress" and runs_on_ode_core(case):
         return []  # the ODE core carries ln θ there (dimensionless): atol_theta has no effect (QA 9a)
     a_theta = tm.atol_theta if tm.atol_theta is not None else tm.atol
-    scale = theta_scale(case)
+    held = held_theta_floor(case)
+    scale = max(theta_scale(case), held)
+    what = "the walls' θ_w/cosh(L/2ℓ)" if held > theta_scale(case) else "(f·γ̇_ref)²"
     # above rtol·θ_s the absolute tolerance, not rtol, sets θ's accuracy at its own scale (QA 9a: a
     # threshold of 1e-4·θ_s missed 300× rtol effects; rtol·θ_s is silent on every shipped case)
     if a_theta <= tm.rtol * scale:
@@ -246,7 +261,7 @@ def _tolerance_notes(case: s.Case) -> list[str]:
     key = "time.atol_theta" if tm.atol_theta is not None else "time.atol"
     return [
         f"{key} = {a_theta:g} is θ = T_m²'s absolute tolerance, and θ's scale here is "
-        f"(f·γ̇_ref)² = {scale:.3g}: T_m is resolved only to ~{math.sqrt(a_theta / scale):.2g} of its "
+        f"{what} = {scale:.3g}: T_m is resolved only to ~{math.sqrt(a_theta / scale):.2g} of its "
         f"scale where θ is small; give time.atol_theta (e.g. {1e-8 * scale:.3g}) to resolve it "
         "(time.atol stays the tolerance of ε)"
     ]

@@ -3,17 +3,37 @@
 A solver that sees `requested()` writes its checkpoint and raises `Interrupted`; the driver then keeps the
 outputs written so far (summary `status: failed`, reason "interrupted") and `--resume` continues.
 Raising from inside a signal handler could land in the middle of a SUNDIALS callback, so the handler only
-sets the flag; a second Ctrl-C stops at once.
+sets the flag; a second Ctrl-C stops at once. A run whose next output time is far away (slow steps) does
+not wait for it: `overdue()` turns true GRACE_S (or $TEGAP_STOP_GRACE) seconds after the request, and the gap stepper then stops at its
+next step, from the last checkpoint (QA 13a: a SIGTERM of `timeout` was followed by 13 more minutes of
+integration towards the next output time).
 """
 
 from __future__ import annotations
 
+import os
 import signal
 import threading
+import time
 
 from tegap.errors import RunFailure
 
 _flag = threading.Event()
+_since: list[float] = []  # monotonic time of the first request
+GRACE_S = 10.0  # how long a request waits for the next output time (and its checkpoint)
+GRACE_ENV = (
+    "TEGAP_STOP_GRACE"  # seconds, overrides GRACE_S (a batch system's SIGTERM-to-SIGKILL time)
+)
+
+
+def grace_s() -> float:
+    """GRACE_S, or the environment's TEGAP_STOP_GRACE when it is a number ≥ 0."""
+    raw = os.environ.get(GRACE_ENV)
+    try:
+        value = float(raw) if raw is not None else GRACE_S
+    except ValueError:
+        return GRACE_S
+    return value if value >= 0 and value == value else GRACE_S
 
 
 class Interrupted(RunFailure):
@@ -27,18 +47,26 @@ def requested() -> bool:
     return _flag.is_set()
 
 
+def overdue() -> bool:
+    """A stop was requested more than GRACE_S ago: stop at the next step, not the next output."""
+    return _flag.is_set() and bool(_since) and time.monotonic() - _since[0] > grace_s()
+
+
 def request() -> None:
+    if not _flag.is_set():
+        _since[:] = [time.monotonic()]
     _flag.set()
 
 
 def clear() -> None:
     _flag.clear()
+    _since.clear()
 
 
 def _handler(signum, frame) -> None:  # pragma: no cover - exercised by a subprocess test
     if _flag.is_set():
         raise KeyboardInterrupt
-    _flag.set()
+    request()
 
 
 def install():

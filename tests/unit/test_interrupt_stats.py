@@ -42,3 +42,43 @@ def test_interrupted_summary_has_the_step_counts(tmp_path, solver):
     # the flag is up from the start: the run stops at its first frame, after 0 steps (a count, not null)
     for key in ("steps", "rhs_evals"):
         assert isinstance(stats[key], int) and stats[key] >= 0, key
+
+
+def test_a_stop_far_from_the_next_output_stops_the_gap_at_its_next_step(monkeypatch):
+    """QA 13a LOW-2: a SIGTERM waited for the next output time (and its checkpoint), 13 minutes on a
+    slow run. After the grace period the gap stepper stops at its next step instead, reporting the
+    latest output time, where the last checkpoint is (`--resume` continues from there)."""
+    from tegap import gap
+    from tegap.results import Recorder
+
+    class AskAfterFirstFrame(Recorder):
+        def frame(self, frame):
+            super().frame(frame)
+            interrupt.request()  # right after the frame at t = 0: the next output is t_end
+
+    monkeypatch.setenv(interrupt.GRACE_ENV, "0")
+    raw = {
+        "name": "stop",
+        "solver": "gap",
+        "material": MATERIAL,
+        "gap": {"L": 1.0, "elements": 8},
+        "drive": {"control": "rate", "value": 1.0},
+        "initial": {"eps_e": 0.0, "T_m": 0.1},
+        "time": {"t_end": 5.0, "rtol": 1e-6},
+        "output": {"times": {"count": 2}},
+    }
+    try:
+        with pytest.raises(interrupt.Interrupted) as stop:
+            gap.solve(case_from_dict(raw), AskAfterFirstFrame())
+    finally:
+        interrupt.clear()
+    assert stop.value.t == 0.0
+    assert stop.value.stats["steps"] == 1
+
+
+def test_the_stop_grace_comes_from_the_environment(monkeypatch):
+    monkeypatch.setenv(interrupt.GRACE_ENV, "2.5")
+    assert interrupt.grace_s() == 2.5
+    for bad in ("soon", "-1", "nan"):
+        monkeypatch.setenv(interrupt.GRACE_ENV, bad)
+        assert interrupt.grace_s() == interrupt.GRACE_S

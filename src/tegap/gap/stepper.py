@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from sksundae.ida import IDA
 
+from tegap import interrupt
 from tegap.errors import RunFailure
 from tegap.gap import density
 from tegap.gap.initial import yield_point
@@ -140,6 +141,7 @@ class Stepper:
         self.quartic = P.model.quartic_K2 is not None
         self._atol = atol_vector(P)
         self._t_seen = -np.inf
+        self._t_checkpoint: float | None = None  # the latest output time (`run`)
         self.theta_min = {"value": np.inf, "t": None, "index": None}  # over the accepted steps
         self.theta_first_negative: dict | None = None  # the first step with θ beyond round-off < 0
         self.theta_top = 0.0  # the largest θ of the accepted steps (`_mass_hint`)
@@ -175,6 +177,8 @@ class Stepper:
             if t > self._t_seen:
                 self._t_seen = t
                 self.steps += 1
+                if interrupt.overdue():  # the next output (and checkpoint) is too far away
+                    raise interrupt.Interrupted(t=self._t_checkpoint)
                 th = y[theta_idx]  # the lowest θ of every step (output times only decide failure)
                 self.theta_top = max(self.theta_top, float(np.max(th)))
                 i = int(np.argmin(th))
@@ -396,8 +400,14 @@ class Stepper:
         """`_run`, and a run that stops early (a failure, or an interruption raised by the checkpoint
         callback inside `emit`) carries the counters so far (QA 9b: an interrupted run's summary had
         null steps)."""
+        self._t_checkpoint = float(legs[0][0]) if len(legs) else None
+
+        def emit_marked(t, y, yp) -> None:
+            emit(t, y, yp)
+            self._t_checkpoint = float(t)  # the latest output (and checkpoint) time
+
         try:
-            return self._run(legs, y, yp, emit, first, t_out)
+            return self._run(legs, y, yp, emit_marked, first, t_out)
         except RunFailure as failure:
             if not failure.stats:
                 failure.stats = self.stats_so_far()

@@ -45,7 +45,10 @@ def flow_curve_slope(mm: MaterialModel, gamma_dot: float) -> float | None:
     """dσ/dγ̇ of the steady flow curve at γ̇ > 0 by a central difference (relative step SLOPE_STEP);
     0 where the two stresses differ by round-off only, None where a steady state is not finite."""
     lo, hi = gamma_dot * (1.0 - SLOPE_STEP), gamma_dot * (1.0 + SLOPE_STEP)
-    s_lo, s_hi = steady_stress(mm, lo), steady_stress(mm, hi)
+    try:
+        s_lo, s_hi = steady_stress(mm, lo), steady_stress(mm, hi)
+    except ArithmeticError:  # a rate whose θ = (fγ̇)² underflows (γ̇ = 3e-223: 1/τ = 0)
+        return None
     if not (math.isfinite(s_lo) and math.isfinite(s_hi)):
         return None
     if abs(s_hi - s_lo) <= SLOPE_ROUNDOFF * max(abs(s_lo), abs(s_hi)):

@@ -89,8 +89,11 @@ def run_problem(
                 f"restart state has {y0.size} unknowns, the problem {P.layout.n}", t=t_start
             )
 
+    floor = RateFloorWatch(P)
+
     def emit(t, y, yp):
         frame = make_frame(P, R, t, y, yp)
+        floor.see(frame)
         observer.frame(frame)
         log.info(
             "t = %.6g  wall stress %.6g  band %.4g",
@@ -143,7 +146,48 @@ def run_problem(
             "newton_unknowns": out.newton.get("newton_unknowns", P.layout.n),
         },
     }
+    if floor.found is not None:
+        extra["rate_unresolved"] = floor.found
+        log.warning("%s: %s", case.name, floor.found["warning"])
     return Final(final=final, energy=energy, stats=stats, extra=extra), out
+
+
+class RateFloorWatch:
+    """Under stress control without inertia γ̇ = (Σ − σ^e)/η is a difference: σ^e carries the relative
+    error rtol of ε, so γ̇ carries an absolute error of order rtol·|Σ|/η (the floor). `found`: the
+    first output frame where max|γ̇| fell below RATE_FLOOR_MARGIN floors, or None. QA 13a: a viscosity
+    bifurcation to rest (Σ = 12, η = 0.02, rtol 1e-9: floor 6e-7) agreed with the ODE core to 8e-7
+    at γ̇ = 3.9e-4, was 1.4e-3 low at 4.9e-6 and 45 % low at 2.9e-7 (θ's atol adds to it there: at
+    rtol 1e-11, 29 %; with atol_theta 1e-30 the steps ran out). The ODE core eliminates ε through the
+    constraint and carries ln θ, so it follows a decay to rest relatively."""
+
+    def __init__(self, P: GapProblem) -> None:
+        m = P.model.material
+        self.active = P.control == "stress" and m.rho == 0 and m.eta > 0
+        self.rtol, self.eta = float(P.case.time.rtol), float(m.eta)
+        self.found: dict | None = None
+
+    def see(self, frame) -> None:
+        if not self.active or self.found is not None:
+            return
+        rate = float(frame.scalars["gamma_dot_max"])
+        floor = self.rtol * abs(float(frame.scalars["wall_stress"])) / self.eta
+        if 0.0 < rate < RATE_FLOOR_MARGIN * floor:
+            self.found = {
+                "t": float(frame.t),
+                "gamma_dot_max": rate,
+                "floor": floor,
+                "warning": (
+                    f"from t = {frame.t:.6g} max|γ̇| = {rate:.3g} is within {RATE_FLOOR_MARGIN:g}× "
+                    f"of rtol·|Σ|/η = {floor:.3g}, the absolute error γ̇ = (Σ − σ^e)/η inherits "
+                    "from σ^e's relative tolerance: the gap resolves this rate only to about that "
+                    "(a uniform case's decay to rest is followed relatively by the ODE core, "
+                    "solver: uniform; or lower time.rtol and time.atol_theta)"
+                ),
+            }
+
+
+RATE_FLOOR_MARGIN = 100.0  # a rate this many floors above rtol·|Σ|/η was within ~1e-4 of the core's
 
 
 def preflight(case) -> dict | None:

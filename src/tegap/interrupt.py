@@ -3,10 +3,10 @@
 A solver that sees `requested()` writes its checkpoint and raises `Interrupted`; the driver then keeps the
 outputs written so far (summary `status: failed`, reason "interrupted") and `--resume` continues.
 Raising from inside a signal handler could land in the middle of a SUNDIALS callback, so the handler only
-sets the flag; a second Ctrl-C stops at once. A run whose next output time is far away (slow steps) does
-not wait for it: `overdue()` turns true GRACE_S (or $TEGAP_STOP_GRACE) seconds after the request, and the gap stepper then stops at its
-next step, from the last checkpoint (QA 13a: a SIGTERM of `timeout` was followed by 13 more minutes of
-integration towards the next output time).
+sets the flag; a second Ctrl-C stops at once. A run whose next output time is far away (slow steps)
+does not wait for it: `overdue()` turns true GRACE_S (or $TEGAP_STOP_GRACE) seconds after the
+request, and the gap stepper then stops at its next step, from the last checkpoint (QA 13a: a SIGTERM
+of `timeout` was followed by 13 more minutes of integration towards the next output time).
 """
 
 from __future__ import annotations

@@ -4,6 +4,8 @@ itself (a creep at 1e-10 /s), never a number of the code under test in the other
 
 from __future__ import annotations
 
+import math
+
 import pytest
 
 from tegap import uniform
@@ -289,3 +291,44 @@ def test_theta_held_by_both_walls_is_not_called_unresolved():
     gap.solve(both, rec)
     theta = rec.frames[-1].point_data["theta"]
     assert float(theta.min()) == pytest.approx(floor, rel=1e-4)  # heating (ηγ̇² ~ 1e-7) adds little
+
+
+def _relaxing_gap(per_s: float, per_m: float) -> dict:
+    """QA 13b's stopped gap: a uniform pre-strain 0.05 at T_m = 0.5 relaxing (1/τ = 10 T_m, D = 1,
+    L = 10); one time unit is 1/per_s seconds, one length unit 1/per_m metres (K unchanged)."""
+    return {
+        "name": "relax-units",
+        "solver": "gap",
+        "material": {
+            "K": 1.0,
+            "eta": 0.02 * per_s,
+            "relaxation": {"law": "power", "n": 1.0, "lambda": 10.0},
+            "meso": {"r_m": 1.0 / per_s, "D": 1.0 * per_m**2 / per_s},
+        },
+        "gap": {"L": 10.0 * per_m, "elements": 40},
+        "drive": {"control": "rate", "value": 0.0},
+        "initial": {"eps_e": 0.05, "T_m": 0.5 / per_s},
+        "time": {"t_end": 50.0 * per_s, "rtol": 1e-7, "atol_theta": 1e-12 / per_s**2},
+        "output": {"times": {"count": 3}},
+    }
+
+
+def test_a_relaxing_gap_runs_alike_in_hours_and_millimetres():
+    """QA 13b MED-1: in h and mm the same relaxation failed IDA's corrector test at h = 4e-15 (the
+    momentum rows, in stress units, sat 1e5× below the strain rows in the v columns of the band LU,
+    against 25× in s and m; the factored rows are now scaled by 1/η, `BandNewton._row_scaling`), and
+    round-off rates of the gap at rest moved band-edge roots. Expected: the run in s and m."""
+    from tegap import gap
+
+    runs = {}
+    for units in ((1.0, 1.0), (1.0 / 3600.0, 1e3)):
+        fin = gap.solve(case_from_dict(_relaxing_gap(*units)), Recorder())
+        runs[units] = (fin.final["wall_stress"], fin.stats["steps"], fin.extra["events"])
+    (sig_si, steps_si, ev_si), (sig_hmm, steps_hmm, ev_hmm) = runs.values()
+    # γ̇ = 0, θ = θ₀e^{−r_m t}, ε̇ = −λT_m ε: σ = Kε₀ exp(−2λT₀(1 − e^{−r_m t/2}))
+    assert sig_si == pytest.approx(
+        0.05 * math.exp(-2.0 * 10.0 * 0.5 * (1.0 - math.exp(-25.0))), rel=5e-5
+    )
+    assert sig_hmm == pytest.approx(sig_si, rel=1e-12, abs=0.0)
+    assert steps_hmm == steps_si
+    assert ev_si == [] and ev_hmm == []  # a gap at rest has no band edges

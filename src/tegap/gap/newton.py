@@ -102,6 +102,7 @@ class BandNewton:
         self._split_plan()
         self.By = None
         self.ab = np.zeros((2 * self.kl + self.ku + 1, nc), order="F")
+        self._row_scale, self._ab_scale = self._row_scaling(R)
         self._Jband = np.zeros((self.ldab, nc), order="F")
         self._Jband_cj = None
         self.Cy = self.Cp = None
@@ -186,6 +187,29 @@ class BandNewton:
         self._keep_C(uniq, na, nA)
         return slot, nA + nC + na
 
+    def _row_scaling(self, R: Residual) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """Row factors d of the factored block, D·A z = D r, so that partial pivoting does not
+        depend on the case's units: a momentum row ∫(ηγ̇ + σ^e)∂_yφ is in stress units (v column
+        ~η/h, ε column ~K) where a strain row ε̇ − ½∂_yv + … is in 1/time (v column ~1/h, ε column
+        ~c_j); 1/η puts both in the same units, column by column. QA 13b: a stopped gap relaxing a
+        pre-strain ran in s/m but failed IDA's corrector test at h = 4e-15 in h/mm (η/h 1e5× below
+        the strain rows' ½/h in the v columns, against 25× in s/m). Returns (d over the coupled
+        unknowns, d at every slot of the (2kl + ku + 1, nc) band array), or (None, None) without η."""
+        eta = float(R.P.model.material.eta)
+        if not eta > 0:
+            return None, None
+        field_ = np.asarray(R.P.layout.field)[self.cidx]
+        d = np.where(field_ == "v", 1.0 / eta, 1.0)
+        nc, kl, ku = self.nc, self.kl, self.ku
+        ld = 2 * kl + ku + 1
+        r = np.arange(ld)[:, None]
+        i = (
+            r - kl - ku + np.arange(nc)[None, :]
+        )  # the row of A at each band slot (ab[kl+ku+i-j, j])
+        inside = (i >= 0) & (i < nc) & (r >= kl)
+        ab_scale = np.where(inside, d[np.clip(i, 0, nc - 1)], 1.0)
+        return d, np.asfortranarray(ab_scale[kl:])
+
     def _keep_C(self, uniq: np.ndarray, na: int, nA: int) -> None:
         """C's CSR pattern from its unique keys row·nc + column, and the slot offsets."""
         nc = self.nc
@@ -247,6 +271,8 @@ class BandNewton:
         ab = self.ab  # rows [0, kl) hold the previous fill-in: dgbtrf need not have them set
         ab[kl:] = self.By
         ab.reshape(-1, order="F")[self._p_ab] += cj * self._bp  # a view: ab is Fortran-ordered
+        if self._ab_scale is not None:
+            ab[kl:] *= self._ab_scale  # D·A (`_row_scaling`)
         lu, piv, info = dgbtrf(ab, kl, self.ku, overwrite_ab=1)
         if info < 0:
             raise ValueError(f"dgbtrf: illegal argument {-info}")
@@ -280,6 +306,8 @@ class BandNewton:
             self.factor(cj)
         b = zv[self.cidx]  # a view in the accumulators-last layout: solved in place
         b[...] = rv[self.cidx]
+        if self._row_scale is not None:
+            b *= self._row_scale  # D r for D·A z = D r
         zx, info = dgbtrs(self.lu, self.kl, self.ku, b, self.piv, overwrite_b=1)
         if zx is not b or not isinstance(self.cidx, slice):
             zv[self.cidx] = zx

@@ -327,15 +327,29 @@ def no_flow_rate(P: GapProblem) -> float:
 
 
 def rate_scale(P: GapProblem) -> float:
-    """The drive's shear-rate scale: max V/(2L) under rate control, max Σ/η under stress control."""
-    eta = P.model.material.eta
+    """The drive's shear-rate scale: max V/(2L) under rate control, max Σ/η under stress control; with
+    no drive the rate the initial stress K·max|ε(0)| drives (QA 13b: a stopped gap had the scale 0, so
+    round-off rates counted as flow and the band-edge roots chased noise: a relaxation written in h and
+    mm failed at h = 4e-15, and the step counts depended on the length unit)."""
     mag = P.drive.magnitude()
     if P.control == "rate":
-        return mag / (2.0 * P.mesh.L)
+        scale = mag / (2.0 * P.mesh.L)
+    else:
+        scale = _stress_rate(P, mag)
+    if not (math.isfinite(scale) and scale > 0):
+        from tegap.config.solver_rules import profile_max
+
+        scale = _stress_rate(P, float(P.model.K) * profile_max(P.case.initial.eps_e))
+    return scale if math.isfinite(scale) else 0.0
+
+
+def _stress_rate(P: GapProblem, sigma: float) -> float:
+    """The shear rate a stress drives: σ/η, or the elastic wave's σ/√(ρK)/(2L) without η."""
+    eta = P.model.material.eta
     if eta > 0:
-        return mag / eta
-    rho, K = float(P.model.material.rho), float(P.model.K)  # no η: the elastic wave's Σ/√(ρK)
-    return mag / math.sqrt(rho * K) / (2.0 * P.mesh.L) if rho > 0 and K > 0 else 0.0
+        return sigma / eta
+    rho, K = float(P.model.material.rho), float(P.model.K)
+    return sigma / math.sqrt(rho * K) / (2.0 * P.mesh.L) if rho > 0 and K > 0 else 0.0
 
 
 def layout_signature(P: GapProblem) -> str:

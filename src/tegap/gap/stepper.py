@@ -9,7 +9,8 @@ algebraic y and differential ẏ). Output times are reached by IDA's interpolati
 never by shortening steps); every leg restarts the integrator at a drive jump.
 
 Events (root functions, evaluated once per step and during root finding):
-  0, 1  band edge at the lower / upper wall: γ̇_wall² − ¼ max γ̇² changes sign (recorded);
+  0, 1  band edge at the lower / upper wall: γ̇_wall² − ¼ max γ̇² changes sign (recorded); +0 while
+        max|γ̇| is below `no_flow_rate` (no flow: round-off has no band edges);
   2     static yield of the quartic energy, Eq. (18): min (1 − s/s_Y) reaches 0 (terminal).
 """
 
@@ -172,6 +173,7 @@ class Stepper:
         P = self.P
 
         theta_idx = P.layout.theta
+        floor2 = no_flow_rate(P) ** 2
 
         def events(t, y, yp, out):
             if t > self._t_seen:
@@ -189,8 +191,11 @@ class Stepper:
                     self.theta_first_negative = {"value": float(th[i]), "t": float(t), "y": pos}
             gde = mean_element_rate(P, y)
             top = np.max(gde * gde)
-            out[0] = gde[0] ** 2 - 0.25 * top
-            out[1] = gde[-1] ** 2 - 0.25 * top
+            if top > floor2:
+                out[0] = gde[0] ** 2 - 0.25 * top
+                out[1] = gde[-1] ** 2 - 0.25 * top
+            else:  # no flow: round-off rates have no band edges to chase (QA 13b: h = 4e-15)
+                out[0] = out[1] = _TINY  # the stand-in for the exact 0 of a gap at rest
             if self.quartic:
                 out[2] = self._yield_point(y)[0]
             else:

@@ -109,3 +109,20 @@ def test_the_watch_ignores_oscillations_and_stress_control():
         w.see(t, gd, sig)
     rep = w.report()
     assert (rep["t_from"], rep["t_to"]) == (0.0, 1.0)  # the first unbroken fall only
+
+
+def test_a_rate_jump_during_an_overshoot_decay_is_not_softening():
+    """QA 13b MED-2: the overshoot material (η = 0, σ_steady = K/λ at every rate: a flat flow curve)
+    stepped from γ̇ = 2 to 2.5 on an output frame while its start-up overshoot decayed: the frames
+    before and at the jump showed σ lower and γ̇ higher, and the run was called unstable."""
+    mat = {"K": 1.0, "eta": 0.0, "relaxation": {"law": "power", "n": 1.0, "lambda": 10.0}}
+    drive = {"protocol": [{"until": 0.3, "value": 2.0}, {"until": 3.0, "value": 2.5}]}
+    raw = _case(mat, drive, t_end=3.0, rtol=1e-10, atol=1e-13)
+    raw["initial"] = {"eps_e": 0.1, "T_m": 1.0}
+    raw["material"]["meso"] = {"r_m": 3.0}
+    raw["output"] = {"times": {"every": 0.1}}
+    rec = Recorder()
+    fin = uniform.solve(case_from_dict(raw), rec)
+    sig = {round(f.t, 9): f.scalars["sigma"] for f in rec.frames}
+    assert sig[0.3] < sig[0.2]  # the situation: σ fell across the jump frame
+    assert "homogeneous_unstable" not in fin.extra

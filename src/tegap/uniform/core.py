@@ -187,6 +187,8 @@ def solve(case, observer) -> Final:
             legs = []
         for k, leg in enumerate(legs):
             y = _reimpose_rate(system, float(leg[0]), y)
+            if k > 0:
+                watch.restart()  # a drive breakpoint: a rate jump is not a path with dσ/dγ̇
             if k > 0 and is_out(float(leg[0])):
                 emit(
                     float(leg[0]), y

@@ -13,7 +13,7 @@ S7's gap = ODE equality holds on stable branches only. Two signs are reported, n
 - `SofteningWatch`: along a rate-controlled run without oscillation, output frames where |γ̇| rose
   while σ (signed with γ̇) fell — the path's own dσ/dγ̇ < 0, as past the stress peak of a slow ramp
   (summary `homogeneous_unstable`, with a warning). A hold after a start-up overshoot does not count:
-  the rate does not rise there.
+  the rate does not rise there; nor does a pair of frames across a drive breakpoint (a rate jump).
 """
 
 from __future__ import annotations
@@ -100,6 +100,14 @@ class SofteningWatch:
         self._top = 0.0
         self.found: dict | None = None
         self._open = False  # the found stretch still runs
+
+    def restart(self) -> None:
+        """Forget the last frame at a drive breakpoint: across a rate jump the stress may have
+        fallen at the held rate before it (a start-up overshoot decaying) while the next frame
+        shows the new rate (QA 13b: a step 2 → 2.5 on an output frame during the overshoot decay
+        of a flat flow curve was flagged)."""
+        self._last = None
+        self._open = False
 
     def see(self, t: float, gamma_dot: float, sigma: float) -> None:
         if not self.active:

@@ -50,3 +50,27 @@ def test_a_flowing_creep_is_not_flagged():
     fin = gap.solve(case_from_dict(_bifurcation(13.0, "gap")), Recorder())
     assert "rate_unresolved" not in fin.extra
     assert fin.final["apparent_rate"] / 2.0 == pytest.approx((13.0 - 50.0 / 4.0) / 0.02, rel=1e-6)
+
+
+def test_a_steady_creep_fifty_floors_above_is_resolved_and_not_flagged():
+    """QA 13b MED-3: a creep just above the threshold, steady at γ̇ = (Σ − K/λ)/η = 2.5e-5, i.e.
+    50 floors (rtol·Σ/η = 5e-7), was flagged at t = 0 while it matched the ODE core to 4e-9: a steady
+    state carries no such error; only a decay is flagged now."""
+    raw = {
+        "name": "near-threshold",
+        "solver": "gap",
+        "material": {
+            "K": 1.0,
+            "eta": 0.02,
+            "relaxation": {"law": "power", "n": 1.0, "lambda": 10.0},
+            "meso": {"r_m": 1.0},
+        },
+        "drive": {"control": "stress", "value": 0.1000005},
+        "initial": {"eps_e": 0.1, "T_m": 2.5e-5},
+        "time": {"t_end": 20.0, "rtol": 1e-7, "atol": 1e-14},
+        "output": {"times": {"count": 20}},
+    }
+    fin = gap.solve(case_from_dict(raw), Recorder())
+    assert "rate_unresolved" not in fin.extra
+    expected = (0.1000005 - 0.1) / 0.02
+    assert fin.final["apparent_rate"] / 2.0 == pytest.approx(expected, rel=1e-5)

@@ -154,40 +154,47 @@ def run_problem(
 
 class RateFloorWatch:
     """Under stress control without inertia γ̇ = (Σ − σ^e)/η is a difference: σ^e carries the relative
-    error rtol of ε, so γ̇ carries an absolute error of order rtol·|Σ|/η (the floor). `found`: the
-    first output frame where max|γ̇| fell below RATE_FLOOR_MARGIN floors, or None. QA 13a: a viscosity
-    bifurcation to rest (Σ = 12, η = 0.02, rtol 1e-9: floor 6e-7) agreed with the ODE core to 8e-7
-    at γ̇ = 3.9e-4, was 1.4e-3 low at 4.9e-6 and 45 % low at 2.9e-7 (θ's atol adds to it there: at
+    error rtol of ε, so while the state moves γ̇ can carry an absolute error up to about
+    rtol·|Σ|/η (the floor). `found`: the first output frame of a decay (max|γ̇| lower than at the
+    frame before by more than DECAY_REL) below RATE_FLOOR_MARGIN floors, or None. QA 13a: a viscosity
+    bifurcation to rest (Σ = 12, η = 0.02, rtol 1e-9: floor 6e-7) agreed with the ODE core to 8e-7 at
+    γ̇ = 3.9e-4, was 1.4e-3 low at 4.9e-6 and 45 % low at 2.9e-7 (θ's atol adds to it there: at
     rtol 1e-11, 29 %; with atol_theta 1e-30 the steps ran out). The ODE core eliminates ε through the
-    constraint and carries ln θ, so it follows a decay to rest relatively."""
+    constraint and carries ln θ, so it follows a decay to rest relatively. A steady creep has no
+    such error (QA 13b: 50 floors, 4e-9 of the core's rate), so only a decay is flagged; the bound is
+    loose (the shipped bifurcations were 1e2–1e8 below it where flagged), hence "can"."""
 
     def __init__(self, P: GapProblem) -> None:
         m = P.model.material
         self.active = P.control == "stress" and m.rho == 0 and m.eta > 0
         self.rtol, self.eta = float(P.case.time.rtol), float(m.eta)
+        self._last_rate: float | None = None
         self.found: dict | None = None
 
     def see(self, frame) -> None:
         if not self.active or self.found is not None:
             return
         rate = float(frame.scalars["gamma_dot_max"])
+        last, self._last_rate = self._last_rate, rate
         floor = self.rtol * abs(float(frame.scalars["wall_stress"])) / self.eta
-        if 0.0 < rate < RATE_FLOOR_MARGIN * floor:
+        decaying = last is not None and rate < (1.0 - DECAY_REL) * last
+        if decaying and 0.0 < rate < RATE_FLOOR_MARGIN * floor:
             self.found = {
                 "t": float(frame.t),
                 "gamma_dot_max": rate,
                 "floor": floor,
                 "warning": (
-                    f"from t = {frame.t:.6g} max|γ̇| = {rate:.3g} is within {RATE_FLOOR_MARGIN:g}× "
-                    f"of rtol·|Σ|/η = {floor:.3g}, the absolute error γ̇ = (Σ − σ^e)/η inherits "
-                    "from σ^e's relative tolerance: the gap resolves this rate only to about that "
-                    "(a uniform case's decay to rest is followed relatively by the ODE core, "
-                    "solver: uniform; or lower time.rtol and time.atol_theta)"
+                    f"from t = {frame.t:.6g} the rate decays through max|γ̇| = {rate:.3g}, within "
+                    f"{RATE_FLOOR_MARGIN:g}× of rtol·|Σ|/η = {floor:.3g}: γ̇ = (Σ − σ^e)/η can carry "
+                    "an absolute error up to about that from σ^e's relative tolerance, so the gap's "
+                    "late rate is not reliable relatively (a uniform case's decay to rest is followed "
+                    "relatively by the ODE core, solver: uniform; or lower time.rtol)"
                 ),
             }
 
 
-RATE_FLOOR_MARGIN = 100.0  # a rate this many floors above rtol·|Σ|/η was within ~1e-4 of the core's
+RATE_FLOOR_MARGIN = 100.0  # flagged below this many floors (the errors seen grow from ~1e-4 there)
+DECAY_REL = 0.01  # a frame's max|γ̇| this far below the last one's is a decay, not a steady creep
 
 
 def preflight(case) -> dict | None:

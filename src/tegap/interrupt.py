@@ -11,6 +11,7 @@ of `timeout` was followed by 13 more minutes of integration towards the next out
 
 from __future__ import annotations
 
+import logging
 import os
 import signal
 import threading
@@ -18,22 +19,32 @@ import time
 
 from tegap.errors import RunFailure
 
+log = logging.getLogger(__name__)
+
 _flag = threading.Event()
 _since: list[float] = []  # monotonic time of the first request
 GRACE_S = 10.0  # how long a request waits for the next output time (and its checkpoint)
-GRACE_ENV = (
-    "TEGAP_STOP_GRACE"  # seconds, overrides GRACE_S (a batch system's SIGTERM-to-SIGKILL time)
-)
+# seconds, overrides GRACE_S (e.g. below a batch system's SIGTERM-to-SIGKILL time)
+GRACE_ENV = "TEGAP_STOP_GRACE"
+_warned: set[str] = set()  # TEGAP_STOP_GRACE values already said to be invalid
 
 
 def grace_s() -> float:
-    """GRACE_S, or the environment's TEGAP_STOP_GRACE when it is a number ≥ 0."""
+    """GRACE_S, or the environment's TEGAP_STOP_GRACE when it is a number ≥ 0 (anything else is
+    said once, and the default kept)."""
     raw = os.environ.get(GRACE_ENV)
-    try:
-        value = float(raw) if raw is not None else GRACE_S
-    except ValueError:
+    if raw is None:
         return GRACE_S
-    return value if value >= 0 and value == value else GRACE_S
+    try:
+        value = float(raw)
+    except ValueError:
+        value = float("nan")
+    if value >= 0:
+        return value
+    if raw not in _warned:
+        _warned.add(raw)
+        log.warning("%s = %r is not a number of seconds ≥ 0: using %g s", GRACE_ENV, raw, GRACE_S)
+    return GRACE_S
 
 
 class Interrupted(RunFailure):

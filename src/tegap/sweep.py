@@ -379,8 +379,12 @@ def run_sweep(
     finally:
         close()
     if stopped:
+        finished = sum(1 for r in rows.values() if r.get("status") == "ok")
         log.warning(
-            "sweep interrupted: %d of %d points done; resume with --resume", len(rows), len(points)
+            "sweep interrupted: %d of %d points finished (%d stopped or failed); resume with --resume",
+            finished,
+            len(points),
+            len(rows) - finished,
         )
         raise interrupt.Interrupted()
     if rows:

@@ -76,9 +76,13 @@ def test_a_stop_far_from_the_next_output_stops_the_gap_at_its_next_step(monkeypa
     assert stop.value.stats["steps"] == 1
 
 
-def test_the_stop_grace_comes_from_the_environment(monkeypatch):
+def test_the_stop_grace_comes_from_the_environment(monkeypatch, caplog):
     monkeypatch.setenv(interrupt.GRACE_ENV, "2.5")
     assert interrupt.grace_s() == 2.5
     for bad in ("soon", "-1", "nan"):
         monkeypatch.setenv(interrupt.GRACE_ENV, bad)
+        caplog.clear()
         assert interrupt.grace_s() == interrupt.GRACE_S
+        assert interrupt.grace_s() == interrupt.GRACE_S
+        said = [r for r in caplog.records if interrupt.GRACE_ENV in r.getMessage()]
+        assert len(said) == 1 and repr(bad) in said[0].getMessage()  # said once (QA 13b LOW-4)

@@ -306,6 +306,7 @@ def test_sweep_axis_labels_carry_the_units_of_what_they_show():
     ):
         label = _ylabel(f"energy.{col}")
         assert "K·L" in label and "dimensionless" not in label
+        assert _ylabel(f"energy.{col}", "uniform") == f"{col} (units of K: per volume)"  # QA 13b
     assert "dimensionless" in _ylabel("energy.residual")  # relative
     assert "dimensionless" in _ylabel("analysis.band_width.threshold")  # a fraction of max γ̇
     assert _ylabel("analysis.band_width.n_bands") == "n_bands (count)"

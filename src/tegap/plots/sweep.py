@@ -66,17 +66,17 @@ def _x_values(rows: list[dict[str, str]], param: str) -> tuple[np.ndarray, list[
     return np.array([float(cats.index(v)) for v in raw]), cats
 
 
-ENERGY = "(units of K·L: energy per wall area; of K on the uniform core)"
+ENERGY = {"gap": "(units of K·L: per wall area)", "uniform": "(units of K: per volume)"}
 _COUNTS = ("n_bands", "n_points", "points", "rates")
 _LENGTHS = ("d_lever", "interface", "y")
 _FRACTIONS = ("threshold", "r2", "yield_margin")
 
 
-def _ylabel(col: str) -> str:
+def _ylabel(col: str, solver: str = "gap") -> str:
     """'final.wall_stress' → the field label with units. A sweep.csv column is a summary.json scalar:
     rates (γ̇_band, γ̇_max, …) in 1/time, lengths in L's units, energies per wall area (K·L; K per
-    volume on the uniform core), times, counts; only what is a ratio is dimensionless (QA 13a: the band
-    rates, d_lever and every energy term were labelled '(dimensionless)')."""
+    volume on the uniform core: `solver`), times, counts; only what is a ratio is dimensionless (QA 13a:
+    the band rates, d_lever and every energy term were labelled '(dimensionless)')."""
     section, _, last = col.rpartition(".")
     if section.startswith("stats") or last in _COUNTS:
         return f"{last} (count)" if last in _COUNTS else last
@@ -85,7 +85,7 @@ def _ylabel(col: str) -> str:
     if last in ("residual", "energy_residual") or last.startswith("residual_rel"):
         return LABELS["residual"]
     if section.startswith("energy"):
-        return f"{last} {ENERGY}"
+        return f"{last} {ENERGY.get(solver, ENERGY['gap'])}"
     if last in LABELS:
         return LABELS[last]
     if last.startswith("gamma_dot") or last.startswith("T_m"):
@@ -101,6 +101,20 @@ def _ylabel(col: str) -> str:
     return last
 
 
+def _solver_of(sweep_dir: Path, rows: list[dict[str, str]]) -> str:
+    """The solver of the sweep's points ("gap", "uniform", "flow_curve"), from the first point's
+    summary.json; "gap" when it cannot be read."""
+    import json
+
+    for r in rows[:1]:
+        try:
+            summary = json.loads((sweep_dir / r["folder"] / "summary.json").read_text())
+        except (OSError, KeyError, ValueError):
+            break
+        return "uniform" if summary.get("solver") in ("uniform", "flow_curve") else "gap"
+    return "gap"
+
+
 def plot_sweep(sweep_dir: str | os.PathLike[str]) -> list[Path]:
     """Draw `sweep_dir/figures/sweep_<section>.png` from `sweep_dir/sweep.csv`; returns the files."""
     d = Path(sweep_dir)
@@ -111,6 +125,7 @@ def plot_sweep(sweep_dir: str | os.PathLike[str]) -> list[Path]:
         return []
     ok = [r for r in rows if r.get("status", "ok") == "ok"]
     n_failed = len(rows) - len(ok)
+    solver = _solver_of(d, ok)
     xparam, others = params[0], params[1:]
     groups: dict[tuple[str, ...], list[dict[str, str]]] = {}
     for r in ok:
@@ -161,7 +176,7 @@ def plot_sweep(sweep_dir: str | os.PathLike[str]) -> list[Path]:
             if spans_decades(all_y, 2.0):
                 set_log_if_positive(ax, "y", all_y)
             ax.set_xlabel(xlabel)
-            ax.set_ylabel(_ylabel(col))
+            ax.set_ylabel(_ylabel(col, solver))
             ax.set_title(col, fontsize=9)
             ax.grid(alpha=0.3, which="both")
             if others:

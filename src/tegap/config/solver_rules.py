@@ -251,9 +251,9 @@ def _tolerance_notes(case: s.Case) -> list[str]:
     if case.drive.control == "stress" and runs_on_ode_core(case):
         return []  # the ODE core carries ln θ there (dimensionless): atol_theta has no effect (QA 9a)
     a_theta = tm.atol_theta if tm.atol_theta is not None else tm.atol
-    held = held_theta_floor(case)
-    scale = max(theta_scale(case), held)
-    what = "the walls' θ_w/cosh(L/2ℓ)" if held > theta_scale(case) else "(f·γ̇_ref)²"
+    held, drive_scale = held_theta_floor(case), theta_scale(case)
+    scale = max(drive_scale, held)
+    what = "the walls' θ_w/cosh(L/2ℓ)" if held > drive_scale else "(f·γ̇_ref)²"
     # above rtol·θ_s the absolute tolerance, not rtol, sets θ's accuracy at its own scale (QA 9a: a
     # threshold of 1e-4·θ_s missed 300× rtol effects; rtol·θ_s is silent on every shipped case)
     if a_theta <= tm.rtol * scale:

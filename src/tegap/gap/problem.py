@@ -16,7 +16,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 import skfem
 
-from tegap.config.solver_rules import discontinuous_theta
+from tegap.config.solver_rules import discontinuous_theta, profile_max
 from tegap.drive import DriveSignal
 from tegap.errors import CaseError
 from tegap.gap import density, profiles
@@ -337,8 +337,6 @@ def rate_scale(P: GapProblem) -> float:
     else:
         scale = _stress_rate(P, mag)
     if not (math.isfinite(scale) and scale > 0):
-        from tegap.config.solver_rules import profile_max
-
         scale = _stress_rate(P, float(P.model.K) * profile_max(P.case.initial.eps_e))
     return scale if math.isfinite(scale) else 0.0
 

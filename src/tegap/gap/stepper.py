@@ -30,6 +30,7 @@ from tegap.gap.initial import yield_point
 from tegap.gap.newton import BandNewton
 from tegap.gap.problem import GapProblem, no_flow_rate
 from tegap.gap.residual import FieldError, Residual
+from tegap.gap.theta_watch import ThetaWatch
 from tegap.gap.tolerances import atol_vector, velocity_scale
 
 log = logging.getLogger(__name__)
@@ -143,9 +144,7 @@ class Stepper:
         self._atol = atol_vector(P)
         self._t_seen = -np.inf
         self._t_checkpoint: float | None = None  # the latest output time (`run`)
-        self.theta_min = {"value": np.inf, "t": None, "index": None}  # over the accepted steps
-        self.theta_first_negative: dict | None = None  # the first step with θ beyond round-off < 0
-        self.theta_top = 0.0  # the largest θ of the accepted steps (`_mass_hint`)
+        self.theta = ThetaWatch(P, self.rtol, self.atol)  # θ's lowest value, the θ < 0 rule
         self.steps = 0
         ev = self._events
         ev.terminal = [False, False, True]
@@ -172,7 +171,6 @@ class Stepper:
     def _make_events(self):
         P = self.P
 
-        theta_idx = P.layout.theta
         floor2 = no_flow_rate(P) ** 2
 
         def events(t, y, yp, out):
@@ -181,14 +179,7 @@ class Stepper:
                 self.steps += 1
                 if interrupt.overdue():  # the next output (and checkpoint) is too far away
                     raise interrupt.Interrupted(t=self._t_checkpoint)
-                th = y[theta_idx]  # the lowest θ of every step (output times only decide failure)
-                self.theta_top = max(self.theta_top, float(np.max(th)))
-                i = int(np.argmin(th))
-                if th[i] < self.theta_min["value"]:
-                    self.theta_min = {"value": float(th[i]), "t": float(t), "index": i}
-                if self.theta_first_negative is None and th[i] < -self._theta_tol(th):
-                    pos = float(P.layout.pos[theta_idx[i]])
-                    self.theta_first_negative = {"value": float(th[i]), "t": float(t), "y": pos}
+                self.theta.see_step(t, y)  # output times only decide failure (`_check_theta`)
             gde = mean_element_rate(P, y)
             top = np.max(gde * gde)
             if top > floor2:
@@ -238,16 +229,8 @@ class Stepper:
             field_ = field_ or fld
         failure = RunFailure(reason, t=t, y=pos, field=field_, kind=kind)
         failure.stats = self.stats_so_far()
-        failure.extra = self._failure_extra()
+        failure.extra = self.theta.failure_extra()
         return failure
-
-    def _failure_extra(self) -> dict:
-        """What a failed summary.json adds: θ's lowest value over the steps so far (and the first
-        step where it went below 0 beyond round-off)."""
-        out = {"theta_min": self.theta_min_report()}
-        if self.theta_first_negative is not None:
-            out["theta_first_negative"] = dict(self.theta_first_negative)
-        return out
 
     def _ic_hint(self) -> str:
         """What to try when IDA's consistent initial values fail (line search, or a v tolerance near
@@ -314,79 +297,12 @@ class Stepper:
             )
         return res.y.copy(), res.yp.copy()
 
-    def _theta_tol(self, th: np.ndarray) -> float:
-        """θ below −tol is beyond round-off and the error test (MODEL.md §2.4: reported, not clipped)."""
-        atol = self.P.case.time.atol_theta
-        atol = self.atol if atol is None else atol
-        return 10.0 * (atol + self.rtol * float(np.max(np.abs(th))))
-
     def _check_theta(self, t, y):
-        th = y[self.P.layout.theta]
-        i = int(np.argmin(th))
-        if th[i] < -self._theta_tol(th):
-            reason = f"meso-temperature θ = T_m² < 0 ({th[i]:.3g})" + self._first_negative_text(t)
-            if "first below 0" not in reason:
-                reason += self._mass_hint(float(th[i]))
-            failure = RunFailure(
-                reason,
-                t=t,
-                y=float(self.P.layout.pos[self.P.layout.theta[i]]),
-                field="T_m",
-                kind="theta_negative",
-            )
-            failure.stats = self.stats_so_far()
-            failure.extra = self._failure_extra()
-            raise failure
-
-    def _first_negative_text(self, t: float) -> str:
-        """'; θ first below 0 … at the step t = …, y = …' when a step before t had θ < 0 beyond
-        round-off (a run that then fails for another reason, e.g. IDA's step count, says so too)."""
-        first = self.theta_first_negative
-        if first is None or not first["t"] < t:
-            return ""
-        return (
-            f"; θ = T_m² first below 0 ({first['value']:.3g}) at the step t = {first['t']:.6g}, "
-            f"y = {first['y']:.6g}"
-        ) + self._mass_hint(min(first["value"], self.theta_min["value"]))
-
-    def _mass_hint(self, dip: float) -> str:
-        """With P1's consistent θ mass (`gap.theta_mass: auto` at a resolved healing length): the
-        lumped one is an M-matrix and keeps θ ≥ 0 (QA 10b: two runs with θ < 0 next to a jump from
-        θ = 0 at h = 0.34–0.36ℓ ran with it, one in 1.4 s instead of failing after 74 s). Not for a
-        dip at round-off of the largest θ (QA 10c: −1.3e-11 in a localizing elastic solid, where the
-        mass has nothing to do with the failure; there θ ≡ 0 elsewhere, so also 1e3 θ tolerances)."""
-        a_theta = self.P.case.time.atol_theta
-        floor = 1e3 * (self.atol if a_theta is None else a_theta)  # θ ≡ 0 has no θ scale
-        if -dip <= max(1e-6 * self.theta_top, floor):
-            return ""
-        if self.P.layout.theta_dg or self.P.nodal is not self.P.quad:  # diagonal: nothing to lump
-            return ""
-        return " (the θ mass is P1's consistent one: gap.theta_mass: lumped keeps θ ≥ 0)"
-
-    def _cold_start_hint(self, y: np.ndarray) -> str:
-        """For a failure at a leg's first step from θ = 0 somewhere with 1/τ ∝ T_mⁿ, n < 2 (power or
-        Herschel–Bulkley law): the rate's slope at θ = 0 is θ_reg^{n/2−1} (QA 10b: n = 0.5, θ_reg =
-        2e-23, slope 1e17; IDA's first steps failed; θ_reg = 1e-12 ran it)."""
-        r = self.P.model.material.relaxation
-        if r.law not in ("power", "herschel_bulkley") or r.n >= 2 or r.theta_reg is None:
-            return ""
-        if float(np.min(y[self.P.layout.theta])) > 0:
-            return ""
-        slope = r.theta_reg ** (0.5 * r.n - 1.0)
-        return (
-            f"; the start is from T_m = 0, where 1/τ ∝ T_m^{r.n:g} has the slope "
-            f"θ_reg^(n/2−1) = {slope:.2g} (material.relaxation.theta_reg = {r.theta_reg:.2g}): a "
-            "larger theta_reg (its relative error is (1 − n/2)·θ_reg/θ) or T_m > 0 may let it start"
-        )
+        self.theta.check(t, y, self.stats_so_far())
 
     def theta_min_report(self) -> dict:
-        """The lowest θ = T_m² of all steps, when and where (`summary.json` `theta_min`): only output
-        times fail a run (`_check_theta`), so a transient undershoot between them shows here."""
-        tm = self.theta_min
-        if tm["index"] is None:
-            return {}
-        pos = float(self.P.layout.pos[self.P.layout.theta[tm["index"]]])
-        return {"value": tm["value"], "t": tm["t"], "y": pos}
+        """`ThetaWatch.report`: the lowest θ of all steps, when and where."""
+        return self.theta.report()
 
     def _set_walls(self, t: float, y: np.ndarray) -> None:
         P = self.P
@@ -494,8 +410,8 @@ class Stepper:
                         if unset or not t_ok <= t_fail <= t_end_leg:
                             t_fail = max(self._t_seen, t_ok)
                         raise self._fail(
-                            f"IDA: {res.message}{self._first_negative_text(t_fail)}"
-                            + (self._cold_start_hint(y_start) if t_fail <= t0 else ""),
+                            f"IDA: {res.message}{self.theta.first_negative_text(t_fail)}"
+                            + (self.theta.cold_start_hint(y_start) if t_fail <= t0 else ""),
                             t_fail,
                             res.y,
                             res.yp,

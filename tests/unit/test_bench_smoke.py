@@ -6,6 +6,8 @@ import importlib.util
 import json
 from pathlib import Path
 
+import numpy as np
+
 from tegap.bench import limit, runner
 from tegap.bench.cases import bench_case
 from tegap.bench.peer import solve_peer
@@ -114,3 +116,14 @@ def test_timed_repeats_within_the_budget():
     assert timed(feed([50.0, 1.0]), 3, budget_s=90.0)[::2] == (50.0, 1)  # 50 + 50 > 90
     assert timed(feed([40.0, 45.0, 1.0]), 3, budget_s=90.0)[::2] == (42.5, 2)  # 85 + 45 > 90
     assert timed(feed([1.0]), 0, budget_s=90.0)[::2] == (1.0, 1)
+
+
+def test_ida_floor_solves_its_diagonal_dae():
+    """scripts/ida_floor.py: IDA with tegap's options on ẏ = −k y, checked against exp(−k t)."""
+    spec = importlib.util.spec_from_file_location("ida_floor", ROOT / "scripts" / "ida_floor.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    out = mod.ida_run(50, rtol=1e-8, atol=1e-12, t_end=2.0)
+    k = np.geomspace(1e-2, 1.0, 50)
+    assert np.allclose(out["y"], np.exp(-2.0 * k), rtol=1e-5, atol=0)  # 1.7e-6 measured
+    assert out["steps"] > 0 and out["newton"] >= out["steps"]

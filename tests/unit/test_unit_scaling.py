@@ -332,3 +332,20 @@ def test_a_relaxing_gap_runs_alike_in_hours_and_millimetres():
     assert sig_hmm == pytest.approx(sig_si, rel=1e-12, abs=0.0)
     assert steps_hmm == steps_si
     assert ev_si == [] and ev_hmm == []  # a gap at rest has no band edges
+
+
+YEAR_S = 3.156e7
+
+
+@pytest.mark.parametrize("years, per_m", [(100.0, 1.0), (1000.0, 1e-3)])
+def test_a_relaxing_gap_runs_alike_in_centuries(years, per_m):
+    """QA 13c MED-1: in units of 100 years or more the same relaxation failed IDA's corrector test
+    (at t = 6.8e-12 in 100 yr; 5.7e-17 in kyr). A θ row is in θ/time with θ = T_m² ~ 1/time², so
+    against the strain rows its entries in the band LU grow as the time unit squared (θ ~ 1e19 here);
+    the θ rows are now scaled by 1/r_m² (`BandNewton._row_scaling`). Expected: the run in s and m."""
+    from tegap import gap
+
+    ref = gap.solve(case_from_dict(_relaxing_gap(1.0, 1.0)), Recorder())
+    fin = gap.solve(case_from_dict(_relaxing_gap(1.0 / (years * YEAR_S), per_m)), Recorder())
+    assert fin.final["wall_stress"] == pytest.approx(ref.final["wall_stress"], rel=1e-12, abs=0.0)
+    assert fin.stats["steps"] == ref.stats["steps"]

@@ -189,17 +189,33 @@ class BandNewton:
 
     def _row_scaling(self, R: Residual) -> tuple[np.ndarray | None, np.ndarray | None]:
         """Row factors d of the factored block, D·A z = D r, so that partial pivoting does not
-        depend on the case's units: a momentum row ∫(ηγ̇ + σ^e)∂_yφ is in stress units (v column
-        ~η/h, ε column ~K) where a strain row ε̇ − ½∂_yv + … is in 1/time (v column ~1/h, ε column
-        ~c_j); 1/η puts both in the same units, column by column. QA 13b: a stopped gap relaxing a
-        pre-strain ran in s/m but failed IDA's corrector test at h = 4e-15 in h/mm (η/h 1e5× below
-        the strain rows' ½/h in the v columns, against 25× in s/m). Returns (d over the coupled
-        unknowns, d at every slot of the (2kl + ku + 1, nc) band array), or (None, None) without η."""
-        eta = float(R.P.model.material.eta)
-        if not eta > 0:
-            return None, None
+        depend on the case's units (pivoting compares a column's entries across rows, whose units
+        are those of the rows' equations).
+
+        * Momentum rows, 1/η: a momentum row ∫(ηγ̇ + σ^e)∂_yφ is in stress units (v column ~η/h, ε
+          column ~K) where a strain row ε̇ − ½∂_yv + … is in 1/time (v column ~1/h, ε column ~c_j);
+          1/η puts both in the same units, column by column. QA 13b: a stopped gap relaxing a
+          pre-strain ran in s/m but failed IDA's corrector test at h = 4e-15 in h/mm (η/h 1e5× below
+          the strain rows' ½/h in the v columns, against 25× in s/m).
+        * θ rows, 1/r_m²: a θ row θ̇ − r_m(f²γ̇² − θ) + … is in θ/time with θ = T_m² in 1/time², so
+          against the strain rows its entries grow as the square of the time unit. QA 13c MED-1: the
+          stopped gap relaxing a pre-strain at T_m(0) > 0 ran in s but failed the corrector test at
+          t = 6.8e-12 in units of 100 years and at 5.7e-17 in kyr (θ ~ 1e19); with 1/r_m² it takes
+          the same steps in all three. r_m² is a θ in any unit system and leaves a case with r_m = 1
+          as it was; 1/(f·γ̇_ref)² (θ's drive scale) did not: it scaled the θ rows of an aging gap
+          held at θ ≡ 0 under Σ = 1, η = 0.1 by 1/100, the LU pivoted momentum rows into θ's
+          columns, θ left its (unstable) fixed point by round-off and the run stalled.
+
+        Returns (d over the coupled unknowns, d at every slot of the (2kl + ku + 1, nc) band array),
+        or (None, None) when every factor is 1."""
         field_ = np.asarray(R.P.layout.field)[self.cidx]
-        d = np.where(field_ == "v", 1.0 / eta, 1.0)
+        m = R.P.model.material
+        d = np.ones(len(field_))
+        if m.eta > 0:
+            d[field_ == "v"] = 1.0 / float(m.eta)
+        d[field_ == "theta"] = 1.0 / float(m.meso.r_m) ** 2
+        if np.all(d == 1.0):
+            return None, None
         nc, kl, ku = self.nc, self.kl, self.ku
         ld = 2 * kl + ku + 1
         r = np.arange(ld)[:, None]

@@ -349,3 +349,43 @@ def test_a_relaxing_gap_runs_alike_in_centuries(years, per_m):
     fin = gap.solve(case_from_dict(_relaxing_gap(1.0 / (years * YEAR_S), per_m)), Recorder())
     assert fin.final["wall_stress"] == pytest.approx(ref.final["wall_stress"], rel=1e-12, abs=0.0)
     assert fin.stats["steps"] == ref.stats["steps"]
+
+
+def _held_at_theta_zero(r_m: float, per_s: float) -> dict:
+    """QA 7's aging gap under Σ = 1 from T_m = 0 (meso T₁ = 0.1, aging K with T₁ = 0.5, τ = 1,
+    η = 0.1), θ ≡ 0 an unstable fixed point of Eq. (41); one time unit is 1/per_s seconds."""
+    return {
+        "name": "held-zero",
+        "solver": "gap",
+        "gap": {"L": 1.0, "elements": 2},
+        "material": {
+            "K": 1.0,
+            "eta": 0.1 * per_s,
+            "relaxation": {"law": "constant", "tau": 1.0 * per_s},
+            "elasticity": {"law": "aging", "Delta": 1.0, "alpha": 1.0, "T1": 0.5 / per_s},
+            "meso": {"r_m": r_m / per_s, "f": 1.0, "T1": 0.1 / per_s},
+        },
+        "drive": {"control": "stress", "value": 1.0},
+        "initial": {"eps_e": 0.0, "T_m": 0.0},
+        "time": {
+            "t_end": 10.0 * per_s,
+            "rtol": 1e-8,
+            "atol": 1e-12,
+            "atol_theta": 1e-12 / per_s**2,
+        },
+        "output": {"times": {"count": 3}},
+    }
+
+
+@pytest.mark.parametrize("r_m, per_s", [(10.0, 1.0), (100.0, 1.0), (1.0, 1e6)])
+def test_theta_held_at_zero_keeps_its_closed_form_at_any_r_m_and_time_unit(r_m, per_s):
+    """The θ rows' factor in the band LU decides whether θ ≡ 0 survives round-off. A factor
+    1/r_m² (a first fix of QA 13c MED-1) let the LU pivot other rows into θ's columns: at r_m = 10
+    the gap flowed at −0.46 and at r_m = 100 stalled; with no factor (the older code) the same gap
+    in µs flowed at 1.83× the closed form. Expected (closed form, θ ≡ 0: K = 2, τ = 1): the steady
+    γ̇ = ε = Σ/(2 + η/τ) = 1/2.1 per second."""
+    from tegap import gap
+
+    fin = gap.solve(case_from_dict(_held_at_theta_zero(r_m, per_s)), Recorder())
+    gamma_dot = fin.final["wall_velocity"] / 2.0 * per_s  # V/(2L), back in 1/s
+    assert gamma_dot == pytest.approx(1.0 / 2.1, rel=1e-6)

@@ -34,6 +34,7 @@ from scipy.linalg.blas import dgbmv
 from scipy.linalg.lapack import dgbtrf, dgbtrs
 from sksundae.ida import IDAJacTimes, IDAPrecond
 
+from tegap.config.solver_rules import profile_max, theta_scale
 from tegap.gap.jacobian import JacobianPlan
 from tegap.gap.residual import Residual
 
@@ -50,6 +51,17 @@ def _number(keys: np.ndarray, n_keys: int) -> tuple[np.ndarray, np.ndarray]:
     mark[keys] = True
     number = np.cumsum(mark, dtype=np.int64) - 1
     return np.flatnonzero(mark), number[keys]
+
+
+def theta_row_scale(case) -> float:
+    """θ_ref of the θ rows in the band LU (`BandNewton._row_scaling`): the smallest of θ's natural
+    scales in the case's units — (f·γ̇_ref)² (`theta_scale`), the largest initial T_m², and T₁² of
+    aging (meso and elasticity) where set."""
+    m = case.material
+    scales = [theta_scale(case), profile_max(case.initial.T_m) ** 2]
+    scales += [t1 * t1 for t1 in (m.meso.T1, getattr(m.elasticity, "T1", None)) if t1]
+    scales = [x for x in scales if x > 0 and np.isfinite(x)]
+    return min(scales, default=1.0)
 
 
 def _address(x: np.ndarray) -> int:
@@ -197,14 +209,18 @@ class BandNewton:
           1/η puts both in the same units, column by column. QA 13b: a stopped gap relaxing a
           pre-strain ran in s/m but failed IDA's corrector test at h = 4e-15 in h/mm (η/h 1e5× below
           the strain rows' ½/h in the v columns, against 25× in s/m).
-        * θ rows, 1/r_m²: a θ row θ̇ − r_m(f²γ̇² − θ) + … is in θ/time with θ = T_m² in 1/time², so
-          against the strain rows its entries grow as the square of the time unit. QA 13c MED-1: the
-          stopped gap relaxing a pre-strain at T_m(0) > 0 ran in s but failed the corrector test at
-          t = 6.8e-12 in units of 100 years and at 5.7e-17 in kyr (θ ~ 1e19); with 1/r_m² it takes
-          the same steps in all three. r_m² is a θ in any unit system and leaves a case with r_m = 1
-          as it was; 1/(f·γ̇_ref)² (θ's drive scale) did not: it scaled the θ rows of an aging gap
-          held at θ ≡ 0 under Σ = 1, η = 0.1 by 1/100, the LU pivoted momentum rows into θ's
-          columns, θ left its (unstable) fixed point by round-off and the run stalled.
+        * θ rows, 1/θ_ref (`theta_row_scale`: the smallest of θ's natural scales): a θ row
+          θ̇ − r_m(f²γ̇² − θ) + … is in θ/time with θ = T_m² in 1/time², so against the strain rows
+          its entries grow as the square of the time unit. QA 13c MED-1: the stopped gap relaxing
+          a pre-strain at T_m(0) > 0 ran in s but failed the corrector test at t = 6.8e-12 in units
+          of 100 years and at 5.7e-17 in kyr (θ ~ 1e19: the LU's round-off on the θ rows swamps the
+          strain rows); now the same steps in ns, µs, s, 100 yr and kyr. Why the smallest scale:
+          θ rows smaller than the other entries of their columns lose their pivots, and an aging
+          gap held at θ ≡ 0 (an unstable fixed point, Σ = 1, η = 0.1, T₁ = 0.1) then leaves it by
+          round-off: with 1/(f·γ̇_ref)² = 1/100 it stalled, with 1/r_m² it flowed at −0.46 instead
+          of 0.952 at r_m = 10, and with no factor at all (the old code) it flowed at 1.83× the
+          closed form in µs. With T₁² = 0.01 it holds θ ≡ 0 at r_m = 0.1–100 and in ns to kyr,
+          and the relaxation runs with its θ rows anywhere from 1e-12 to 1e6 of those in s.
 
         Returns (d over the coupled unknowns, d at every slot of the (2kl + ku + 1, nc) band array),
         or (None, None) when every factor is 1."""
@@ -213,7 +229,7 @@ class BandNewton:
         d = np.ones(len(field_))
         if m.eta > 0:
             d[field_ == "v"] = 1.0 / float(m.eta)
-        d[field_ == "theta"] = 1.0 / float(m.meso.r_m) ** 2
+        d[field_ == "theta"] = 1.0 / theta_row_scale(R.P.case)
         if np.all(d == 1.0):
             return None, None
         nc, kl, ku = self.nc, self.kl, self.ku

@@ -34,7 +34,7 @@ from scipy.linalg.blas import dgbmv
 from scipy.linalg.lapack import dgbtrf, dgbtrs
 from sksundae.ida import IDAJacTimes, IDAPrecond
 
-from tegap.config.solver_rules import profile_max, theta_scale
+from tegap.config.solver_rules import theta_row_scale
 from tegap.gap.jacobian import JacobianPlan
 from tegap.gap.residual import Residual
 
@@ -51,17 +51,6 @@ def _number(keys: np.ndarray, n_keys: int) -> tuple[np.ndarray, np.ndarray]:
     mark[keys] = True
     number = np.cumsum(mark, dtype=np.int64) - 1
     return np.flatnonzero(mark), number[keys]
-
-
-def theta_row_scale(case) -> float:
-    """θ_ref of the θ rows in the band LU (`BandNewton._row_scaling`): the smallest of θ's natural
-    scales in the case's units — (f·γ̇_ref)² (`theta_scale`), the largest initial T_m², and T₁² of
-    aging (meso and elasticity) where set."""
-    m = case.material
-    scales = [theta_scale(case), profile_max(case.initial.T_m) ** 2]
-    scales += [t1 * t1 for t1 in (m.meso.T1, getattr(m.elasticity, "T1", None)) if t1]
-    scales = [x for x in scales if x > 0 and np.isfinite(x)]
-    return min(scales, default=1.0)
 
 
 def _address(x: np.ndarray) -> int:

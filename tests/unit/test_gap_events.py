@@ -107,9 +107,11 @@ def test_a_failure_without_a_time_from_ida_reports_the_last_time_reached(monkeyp
 
 
 def test_a_cold_start_failure_under_a_sublinear_power_law_names_theta_reg(tmp_path):
-    """QA 10b: T_m = 0, 1/τ ∝ T_m^0.5, the default θ_reg = 1e-20·θ_s = 2.1e-23 puts the rate's slope at
-    θ = 0 at 1e17 and IDA's first steps fail ('Convergence tests failed …', no remedy named). The
-    message now names θ_reg and its slope; with θ_reg = 1e-12 the case runs."""
+    """QA 10b: T_m = 0, 1/τ ∝ T_m^0.5, the default θ_reg = 1e-20·θ_s = 2.1e-23 put the rate's slope at
+    θ = 0 at 1e17 and IDA's first steps failed ('Convergence tests failed …', no remedy named); the
+    message now names θ_reg and its slope. (Since the energy bookkeeping is in the error test, QA
+    14a, that default runs — V/2L = 0.0397406 as the ODE core's γ̇ —, so θ_reg = 1e-30, slope 1e25,
+    makes the failure: IDA's consistent initial values.) With θ_reg = 1e-12 the case runs."""
     from tegap.run import run_case
 
     raw = {
@@ -117,7 +119,7 @@ def test_a_cold_start_failure_under_a_sublinear_power_law_names_theta_reg(tmp_pa
         "material": {
             "K": 4.573,
             "eta": 15.35,
-            "relaxation": {"law": "power", "n": 0.5, "lambda": 5.302},
+            "relaxation": {"law": "power", "n": 0.5, "lambda": 5.302, "theta_reg": 1e-30},
             "meso": {"r_m": 0.2418, "f": 0.7699},
         },
         "gap": {"L": 1.0, "elements": 16},
@@ -200,3 +202,109 @@ def test_theta_below_zero_with_the_consistent_p1_mass_names_the_lumped_one(tmp_p
     assert "gap.theta_mass: lumped" in str(err.value)
     raw["gap"]["theta_mass"] = "lumped"
     assert run_case(case_from_dict(raw), tmp_path / "b", quiet=True)["status"] == "ok"
+
+
+def test_a_run_stopped_by_the_step_count_says_where_theta_first_went_negative(monkeypatch):
+    """README promises the first step where θ went below 0 in the message of any failure after it
+    (QA 7: it was in summary.json only). The trigger was a θ runaway at Eq. (41)'s unstable fixed
+    point that then stopped IDA on max_steps; since the energy bookkeeping is in the error test
+    (QA 14a) that case runs, so the dip (−1e-6 at a real step) and IDA's step-count stop are
+    injected here."""
+    P = build_problem(case_from_dict(_raw()))
+    stepper = Stepper(P, Residual(P))
+    real_step = stepper.ida.step
+    calls = {"n": 0}
+
+    def step(tout, **kw):
+        calls["n"] += 1
+        res = real_step(tout, **kw)
+        if calls["n"] < 2:
+            y = res.y.copy()
+            y[P.layout.theta[3]] = -1e-6  # beyond round-off: θ of order 0.04
+            stepper.theta.see_step(0.25, y)
+            return res
+        bad = types.SimpleNamespace(**{k: getattr(res, k) for k in ("y", "yp", "nfev", "njev")})
+        bad.success, bad.status, bad.t = False, -1, 0.75
+        bad.message = "Could not reach endpoint after 'max_num_steps'."
+        return bad
+
+    monkeypatch.setattr(stepper.ida, "step", step)
+    from tegap.gap.initial import initial_state
+
+    y0 = initial_state(P)
+    legs = [np.array([0.0, 0.5, 1.0])]
+    with pytest.raises(RunFailure) as err:
+        stepper.run(legs, y0, np.zeros_like(y0), lambda *a: None, first=True, t_out=legs[0])
+    first = err.value.extra["theta_first_negative"]
+    assert first["value"] == -1e-6 and first["t"] == 0.25
+    assert first["y"] == pytest.approx(float(P.layout.pos[P.layout.theta[3]]))
+    assert "first below 0 (-1e-06) at the step t = 0.25" in str(err.value)
+    assert err.value.kind == "too_many_steps"
+
+
+def _cold_start(theta_reg: float) -> dict:
+    """QA 10b's cold start: T_m = 0 under 1/τ ∝ T_m^0.5 and Σ = 0.9052 (see the test above)."""
+    return {
+        "name": "cold-start",
+        "material": {
+            "K": 4.573,
+            "eta": 15.35,
+            "relaxation": {"law": "power", "n": 0.5, "lambda": 5.302, "theta_reg": theta_reg},
+            "meso": {"r_m": 0.2418, "f": 0.7699},
+        },
+        "gap": {"L": 1.0, "elements": 16},
+        "drive": {"control": "stress", "value": 0.9052},
+        "initial": {"T_m": 0.0, "eps_e": 0.1813},
+        "time": {"t_end": 5.0, "rtol": 1e-6, "atol": 1e-10},
+        "output": {"times": {"count": 5}, "plots": False, "vtu": False},
+    }
+
+
+def test_sundials_messages_of_a_gap_failure_are_log_records_not_stdout(capsys, caplog):
+    """scikit-sundae prints every SUNDIALS error; `tegap.sundials_output.captured` turns them into
+    log records (a user piping stdout saw '[IDAICFailFlag, Error: -13] …' lines)."""
+    caplog.set_level("INFO", logger="tegap")
+    with pytest.raises(RunFailure):
+        gap.solve(case_from_dict(_cold_start(1e-30)), Recorder())
+    assert "IDAICFailFlag" not in capsys.readouterr().out
+    assert any("SUNDIALS: [IDAICFailFlag" in r.getMessage() for r in caplog.records)
+
+
+def test_a_first_step_that_fails_its_error_test_is_retried_with_algebraic_rates(
+    monkeypatch, caplog
+):
+    """IDA's initial condition leaves the algebraic unknowns' rates (v̇) at 0, so the first predictor
+    can miss v and the first step's error test fail down to h_min (status −3 at t0: a rate ramp from
+    rest at atol·V_ref = 3e-12 did, before the energy bookkeeping joined the error test). The
+    stepper then restarts with v̇ from a second consistent state. The failure is injected once;
+    expected: the retry, and the same result as a run without it."""
+    raw = _raw(drive={"control": "rate", "protocol": [{"ramp_to": 3.0, "until": 0.8}]})
+    P = build_problem(case_from_dict(raw))
+    stepper = Stepper(P, Residual(P))
+    real_step = stepper.ida.step
+    calls = {"n": 0}
+
+    def step(tout, **kw):
+        calls["n"] += 1
+        if calls["n"] == 1:  # IDA's "error test failed repeatedly or with |h| = hmin" at t0
+            bad = types.SimpleNamespace(y=None, yp=None, nfev=0, njev=0, t=0.0, status=-3)
+            bad.success, bad.message = False, "Error test failures occurred too many times."
+            return bad
+        return real_step(tout, **kw)
+
+    monkeypatch.setattr(stepper.ida, "step", step)
+    caplog.set_level("INFO", logger="tegap")
+    from tegap.gap.initial import initial_state
+
+    y0 = initial_state(P)
+    legs = [np.array([0.0, 0.5, 1.0])]
+    frames = []
+    out = stepper.run(
+        legs, y0, np.zeros_like(y0), lambda t, y, yp: frames.append(y.copy()), True, legs[0]
+    )
+    assert any(
+        "retried with the algebraic unknowns' rates" in r.getMessage() for r in caplog.records
+    )
+    ref = gap.solve(case_from_dict(raw), Recorder())
+    assert out.t == pytest.approx(1.0)
+    assert float(out.y[P.layout.v_upper]) == pytest.approx(ref.final["wall_velocity"], rel=1e-9)

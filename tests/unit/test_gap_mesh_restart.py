@@ -122,10 +122,11 @@ def test_static_yield_stops_and_is_recorded():
 
 
 def test_energy_bookkeeping_layout_and_error_test():
-    """Analytic Newton: one accumulator per term, after the fields, out of IDA's error test (their
-    atol is QUADRATURE_ATOL); the difference-quotient layout keeps one per element in the band and
-    every unknown in the error test."""
-    from tegap.gap.tolerances import QUADRATURE_ATOL, atol_vector
+    """Analytic Newton: one accumulator per term, after the fields, in IDA's error test with the
+    energy atol's strain and θ carry across the gap (`energy_atol`, QA 14a HIGH-1); the
+    difference-quotient layout keeps one per element in the band and every unknown in the error
+    test."""
+    from tegap.gap.tolerances import atol_vector, energy_atol
 
     case = _case()
     P = build_problem(case)
@@ -136,7 +137,7 @@ def test_energy_bookkeeping_layout_and_error_test():
     a = atol_vector(P)
     energy = lay.field == "energy"
     assert energy.sum() == len(lay.acc) + len(lay.glob)
-    assert np.all(a[energy] == QUADRATURE_ATOL) and np.all(a[~energy] < 1.0)
+    assert np.all(a[energy] == energy_atol(P, float(np.max(P.sq.K)))) and np.all(a < 1.0)
     D = build_problem(case, accumulators_last=False)
     assert D.layout.acc_per_element
     assert all(len(i) == P.mesh.n_elements for i in D.layout.acc.values())

@@ -98,33 +98,6 @@ def test_density_in_uniform_shear_is_noted():
     assert case_notes(case_from_dict(raw)) == []
 
 
-def test_a_run_stopped_by_the_step_count_says_where_theta_first_went_negative(tmp_path):
-    """θ ran away below 0 from round-off at the unstable fixed point (power law, Σ = 0.5) and IDA
-    then stopped on max_steps: the message named only that; README promises the first step where θ
-    went below 0 in the message too (it was in summary.json only)."""
-    raw = {
-        "name": "t1",
-        "solver": "gap",
-        "gap": {"L": 2.0, "elements": 3},
-        "material": {
-            "K": 1.0,
-            "eta": 0.01,
-            "relaxation": {"law": "power", "n": 1.0, "lambda": 4.0},
-            "meso": {"r_m": 1.0, "f": 1.0, "T1": 0.1},
-        },
-        "drive": {"control": "stress", "value": 0.5},
-        "initial": {"eps_e": 0.0, "T_m": 0.0},
-        "time": {"t_end": 2.0, "rtol": 1e-8, "atol": 1e-12, "max_steps": 3000},
-        "output": {"times": {"count": 10}, "vtu": False, "plots": False},
-    }
-    r = _tegap("run", str(_case(tmp_path, raw)), "--out", str(tmp_path / "out"), "--quiet")
-    assert r.returncode == 3
-    s = json.loads((tmp_path / "out" / "summary.json").read_text())
-    first = s["theta_first_negative"]
-    assert first["value"] < 0
-    assert f"first below 0 ({first['value']:.3g}) at the step t = {first['t']:.6g}" in r.stderr
-
-
 def test_check_shows_the_mesh_of_a_uniform_form_case_on_the_gap(tmp_path):
     """`solver: gap` on a uniform-form case runs on a mesh `check` did not show (case.yaml says
     gap: null); V = 2γ̇L needs that L."""

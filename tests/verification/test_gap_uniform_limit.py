@@ -216,10 +216,12 @@ def test_frame_at_a_stress_jump_carries_the_state_after_it():
     np.testing.assert_allclose(rg.column("wall_velocity") / 2.0, ru.column("gamma_dot"), rtol=1e-5)
 
 
-def test_wall_ramp_from_rest_at_a_tight_velocity_tolerance(capsys, caplog):
+def test_wall_ramp_from_rest_at_a_tight_velocity_tolerance():
     """A rate ramp from rest with atol·V_ref = 3e-12 on v: IDA's first predictor lacks v̇ (its
     initial condition leaves the algebraic rates at 0) and the first step's error test failed down to
-    h_min (black-box QA); the stepper retries with consistent algebraic rates."""
+    h_min (black-box QA); the stepper retries with consistent algebraic rates (`test_gap_events`).
+    Since the energy bookkeeping is in the error test (QA 14a) IDA's first step is smaller and
+    passes. Expected either way: the ODE core."""
     from tegap import uniform
 
     raw = {
@@ -238,13 +240,9 @@ def test_wall_ramp_from_rest_at_a_tight_velocity_tolerance(capsys, caplog):
         "output": {"times": {"every": 0.5}, "plots": False},
     }
     rg, ru = Recorder(), Recorder()
-    caplog.set_level("INFO", logger="tegap")
     gap.solve(case_from_dict({**raw, "solver": "gap"}), rg)
     uniform.solve(case_from_dict({**raw, "solver": "uniform"}), ru)
     np.testing.assert_allclose(rg.column("wall_stress"), ru.column("sigma"), rtol=2e-5, atol=1e-9)
-    # SUNDIALS' message of the failed first step is a log record, not a line on stdout
-    assert "IDAHandleFailure" not in capsys.readouterr().out
-    assert any("IDAHandleFailure" in r.getMessage() for r in caplog.records)
 
 
 def test_static_yield_case_on_the_gap_at_its_own_tolerance():

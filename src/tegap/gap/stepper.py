@@ -232,10 +232,15 @@ class Stepper:
         failure.extra = self.theta.failure_extra()
         return failure
 
-    def _ic_hint(self) -> str:
+    def _ic_hint(self, y: np.ndarray) -> str:
         """What to try when IDA's consistent initial values fail (line search, or a v tolerance near
         round-off: measured, a rate oscillation at atol 1e-14 and a stopped gap relaxing from an uneven
-        pre-strain at atol 1e-13 both started at atol 1e-12)."""
+        pre-strain at atol 1e-13 both started at atol 1e-12); a start from T_m = 0 under a sublinear
+        power law names θ_reg instead (`ThetaWatch.cold_start_hint`: QA 10b's cold start at θ_reg =
+        1e-30, slope 1e25, fails here, at the line search)."""
+        cold = self.theta.cold_start_hint(y)
+        if cold:
+            return cold
         lay = self.P.layout
         atol_v = float(np.min(self._atol[lay.field == "v"]))
         near = atol_v < 1e-13 * velocity_scale(self.P)
@@ -289,11 +294,11 @@ class Stepper:
             raise self._fail("non-finite value", t0, y, yp) from exc
         except (RuntimeError, FloatingPointError) as exc:
             raise self._fail(
-                f"no consistent initial state ({exc}){self._ic_hint()}", t0, y, yp
+                f"no consistent initial state ({exc}){self._ic_hint(y)}", t0, y, yp
             ) from exc
         if not res.success:
             raise self._fail(
-                f"no consistent initial state: {res.message}{self._ic_hint()}", t0, y, yp
+                f"no consistent initial state: {res.message}{self._ic_hint(y)}", t0, y, yp
             )
         return res.y.copy(), res.yp.copy()
 

@@ -15,8 +15,6 @@ import numpy as np
 from tegap.config.solver_rules import profile_max
 from tegap.gap.problem import GapProblem
 
-QUADRATURE_ATOL = 1e30  # an absolute tolerance that takes an unknown out of IDA's error test
-
 
 def _stress_velocity(P: GapProblem, sigma: float) -> float:
     """The wall velocity a stress drives: L·σ/η, or σ/√(ρK) (the elastic wave's) without η."""
@@ -60,9 +58,16 @@ def velocity_roundoff(P: GapProblem, k_max: float) -> float:
     rtol·V_ref (this function's first form) left small-V and tight-rtol runs failing on v (K/η = 1e4,
     V = 1e-3, rtol 1e-10; a narrow band at rtol 1e-12). The floor is below atol·V_ref on every
     shipped case but the narrow band, and on the benchmark's whole ladder."""
+    m = P.model.material
+    sig_ref = stress_reference(P, k_max)
+    return ROUNDOFF_ULPS * 2.0 * P.mesh.L * sig_ref * np.finfo(float).eps / m.eta
+
+
+def stress_reference(P: GapProblem, k_max: float) -> float:
+    """σ_ref: the flow stress at the drive's apparent rate V_ref/(2L) (`tegap.model.steady.flow_stress`,
+    at every point's K(ρ₂), λ(ρ₂)), but at most K·k_max (a strain of order 1)."""
     from tegap.model import steady
 
-    m = P.model.material
     L = P.mesh.L
     K_s, lam_s = np.broadcast_arrays(np.asarray(P.sq.K, float), np.asarray(P.sq.lam, float))
     gd_ref = np.full(K_s.shape, velocity_scale(P) / (2.0 * L))
@@ -71,7 +76,29 @@ def velocity_roundoff(P: GapProblem, k_max: float) -> float:
     sig_ref = P.model.K * k_max
     if flow.size and np.all(np.isfinite(flow)):
         sig_ref = min(sig_ref, float(np.max(flow)))
-    return ROUNDOFF_ULPS * 2.0 * L * sig_ref * np.finfo(float).eps / m.eta
+    return sig_ref
+
+
+def energy_atol(P: GapProblem, k_max: float) -> float:
+    """The absolute tolerance of the energy bookkeeping (the accumulators of each dissipation term,
+    wall work and wall heat; energy per unit wall area): what `time.atol` on ε and on θ is worth across
+    the gap, L·(σ_ref·atol + C·atol_θ) — an elastic energy or dissipation moves by σ·δε per unit
+    length, a meso-energy by C·δθ (C the θ capacity, `MaterialModel.capacity`).
+
+    The accumulators were out of IDA's error test (as IDAS leaves out quadratures), on the view that
+    they follow the fields' steps at the fields' order. They do not when the fields are easy: QA 14a
+    HIGH-1, an elastic solid held at θ ≡ 0 (Eq. (41)) loading at a constant rate has ε linear in t,
+    which BDF1 integrates exactly, so IDA stayed at order 1 with steps up to 0.3 while the wall work
+    W = ∫Vσ dt, quadratic in t, took backward Euler's first-order error: work_in 0.3318 for 0.255 and
+    an energy residual −0.23 (with the fields exact); −0.081 and −0.0082 at max_step 0.1 and 0.01.
+    In the error test: work_in 0.2550000000016, residual −6e-12, 52 steps instead of 44. They are a
+    handful of unknowns (one per term), so IDA's vector work does not grow; the quick bench's
+    transient meets its probe target at rtol 3e-4 instead of 1e-4 (93 steps instead of 115 at 10³),
+    the stationary band takes 166 steps instead of 170. The stationary band at rtol 1e-10 with BDF
+    order 5, which once failed with a gap integral in the error test, runs (N = 100, 1000; P1, P2)."""
+    tm = P.case.time
+    a_theta = tm.atol if tm.atol_theta is None else tm.atol_theta
+    return P.mesh.L * (stress_reference(P, k_max) * tm.atol + P.model.capacity * a_theta)
 
 
 def atol_vector(P: GapProblem) -> np.ndarray:
@@ -100,11 +127,8 @@ def atol_vector(P: GapProblem) -> np.ndarray:
     (`velocity_roundoff`): the narrow band at η = 0.00125 (K/η = 800, rtol 1e-7, atol 1e-13), which
     failed on v at t = 49, now runs.
 
-    The energy bookkeeping (one accumulator per term, wall work and heat: `field == "energy"`) is
-    left out of the error test (`QUADRATURE_ATOL`), as IDAS leaves out quadratures by default: no
-    other unknown reads them, so they only follow the steps the fields choose, integrated at the same
-    order. In the error test, a gap integral of 10² – 10³ (energy units) at rtol 1e-10 asked for a
-    local error the sum's own round-off exceeds (the stationary band with BDF order 5 failed).
+    The energy bookkeeping (one accumulator per term, wall work and heat: `field == "energy"`) gets
+    `energy_atol`: out of the error test it took first-order errors where the fields were easy.
     """
     tm = P.case.time
     a = np.full(P.layout.n, tm.atol)
@@ -123,5 +147,5 @@ def atol_vector(P: GapProblem) -> np.ndarray:
         if np.isfinite(implied) and implied > 0:
             a[is_v] = np.maximum(a[is_v], implied)
     if not P.layout.acc_per_element:
-        a[P.layout.field == "energy"] = QUADRATURE_ATOL
+        a[P.layout.field == "energy"] = energy_atol(P, k_max)
     return a

@@ -220,8 +220,10 @@ def _report_analyses(name: str, analysis: dict) -> None:
     for key, entry in analysis.items():
         if not isinstance(entry, dict):
             continue
+        said = set()
         for kind in ("error", "reason", "warning"):
-            if entry.get(kind):
+            if entry.get(kind) and entry[kind] not in said:  # a failure's reason repeats its error
+                said.add(entry[kind])
                 log.warning("%s: analysis.%s: %s", name, key, entry[kind])
 
 

@@ -109,3 +109,34 @@ def test_dispatch_wave_and_moduli_in_gap():
     assert math.isclose(out["wave"]["phase_speed"], omega / 0.5, rel_tol=1e-6)
     assert math.isclose(out["moduli"]["G1"], G1, rel_tol=1e-9)
     assert math.isclose(out["moduli"]["G2"], G2, rel_tol=1e-9)
+
+
+def test_a_failed_analysis_keeps_its_interface_keys_with_null():
+    """QA 14a MED-1: a failed measurement left only {"error": …}, so a sweep's columns were ragged
+    and INTERFACE.md's keys were missing. Now the keys are there with null, plus a reason (README:
+    'a result that means nothing keeps its keys with the number null and a reason')."""
+    from tegap.analysis.dispatch import CONTRACT_KEYS
+    from tegap.config import case_from_dict
+
+    raw = {
+        "name": "an2",
+        "material": {
+            "K": 1.0,
+            "eta": 0.02,
+            "rho": 1.0,
+            "relaxation": {"law": "constant", "tau": 1.0},
+            "meso": {"r_m": 1.0},
+        },
+        "drive": {"control": "rate", "oscillation": {"amplitude": 0.1, "omega": 1.0}},
+        "gap": {"L": 1.0, "elements": 4},
+        "time": {"t_end": 20.0},
+        "analysis": {"band_width": {}, "decay_length": {"field": "T_m"}, "wave": {}, "moduli": {}},
+    }
+    out = run_analysis(case_from_dict(raw), [])
+    for section, keys in CONTRACT_KEYS.items():
+        entry = out[section]
+        assert entry["reason"] and entry["error"] == entry["reason"]
+        for k in keys:
+            assert k in entry
+    assert out["decay_length"]["field"] == "T_m" and out["decay_length"]["length"] is None
+    assert out["moduli"]["G1"] is None and out["band_width"]["d"] is None

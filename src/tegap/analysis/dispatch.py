@@ -18,11 +18,33 @@ from tegap.results import Frame
 log = logging.getLogger(__name__)
 
 
-def _guard(fn: Callable[[], dict[str, Any]]) -> dict[str, Any]:
+# The keys INTERFACE.md gives each section: a measurement that fails keeps them, with null.
+CONTRACT_KEYS: dict[str, tuple[str, ...]] = {
+    "band_width": ("d", "gamma_dot_band", "sigma"),
+    "decay_length": ("length", "field", "fit_window", "r2"),
+    "wave": ("decay_length", "phase_speed"),
+    "moduli": ("G1", "G2"),
+}
+
+
+def _guard(
+    section: str, fn: Callable[[], dict[str, Any]], known: dict[str, Any] | None = None
+) -> dict[str, Any]:
+    """fn(), or — when the measurement is not defined — the section's INTERFACE.md keys with null
+    (`known` fills what the case itself fixes, e.g. decay_length's field), a `reason` and the same
+    text as `error` (its first key; QA 14a MED-1: a sweep of such runs had ragged columns)."""
     try:
         return fn()
     except Exception as exc:  # a degenerate profile must not fail the run
-        return {"error": f"{type(exc).__name__}: {exc}"}
+        msg = f"{type(exc).__name__}: {exc}"
+        return (
+            {k: None for k in CONTRACT_KEYS[section]}
+            | (known or {})
+            | {
+                "reason": msg,
+                "error": msg,
+            }
+        )
 
 
 def _omega(case: Any) -> float:
@@ -128,25 +150,29 @@ def run_analysis(case: Any, frames: Sequence[Frame]) -> dict[str, Any]:
     if spec.band_width is not None:
         bw = spec.band_width
         out["band_width"] = _guard(
+            "band_width",
             lambda: band_width(
                 need_last(),
                 threshold=bw.threshold,
                 eta=_eta(case),
                 rtol=_rtol(case),
                 control=case.drive.control if case is not None else None,
-            )
+            ),
         )
     if spec.decay_length is not None:
         dl = spec.decay_length
         iface = dl.interface if dl.interface is not None else _config_interface(case)
         out["decay_length"] = _guard(
+            "decay_length",
             lambda: decay_length(
                 need_last(), field=dl.field, side=dl.side, window=dl.window, interface=iface
-            )
+            ),
+            {"field": dl.field, "fit_window": list(dl.window) if dl.window is not None else None},
         )
     if spec.wave is not None:
         wv = spec.wave
         out["wave"] = _guard(
+            "wave",
             lambda: wave(
                 frames,
                 _omega(case),
@@ -154,7 +180,7 @@ def run_analysis(case: Any, frames: Sequence[Frame]) -> dict[str, Any]:
                 periods=wv.periods,
                 window=wv.window,
                 rtol=_rtol(case),
-            )
+            ),
         )
     if spec.moduli is not None:
         md = spec.moduli
@@ -165,5 +191,5 @@ def run_analysis(case: Any, frames: Sequence[Frame]) -> dict[str, Any]:
             res = moduli_from_rate(t, rate, stress, _omega(case), periods=md.periods)
             return _with_gap_homogeneity(res, frames, _omega(case), res["periods_used"])
 
-        out["moduli"] = _guard(_mod)
+        out["moduli"] = _guard("moduli", _mod)
     return out

@@ -137,7 +137,10 @@ def test_energy_bookkeeping_layout_and_error_test():
     a = atol_vector(P)
     energy = lay.field == "energy"
     assert energy.sum() == len(lay.acc) + len(lay.glob)
-    assert np.all(a[energy] == energy_atol(P, float(np.max(P.sq.K)))) and np.all(a < 1.0)
+    mech, meso = energy_atol(P, float(np.max(P.sq.K)))
+    assert a[lay.glob["work"]] == mech and a[lay.acc["dissipated_elastic"]][0] == mech
+    assert a[lay.acc["dissipated_meso"]][0] == meso and a[lay.glob["flux_upper"]] == meso
+    assert np.all(np.isin(a[energy], [mech, meso])) and np.all(a < 1.0)
     D = build_problem(case, accumulators_last=False)
     assert D.layout.acc_per_element
     assert all(len(i) == P.mesh.n_elements for i in D.layout.acc.values())

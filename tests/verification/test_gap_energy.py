@@ -170,31 +170,38 @@ def test_energy_budget_closes_with_strain_diffusion_and_quartic_elasticity(order
     assert abs(res["quartic"]) < 10 * max(abs(res["linear"]), 1e-8)
 
 
-def test_wall_work_is_exact_where_the_fields_are_easy():
+@pytest.mark.parametrize("meso", [{"r_m": 1.0, "T1": 0.1}, {"r_m": 1e-6}])
+def test_wall_work_is_exact_where_the_fields_are_easy(meso):
     """QA 14a HIGH-1: an elastic solid held at θ ≡ 0 (Eq. (41), power law n = 1: 1/τ = λT_m = 0)
     loads at γ̇ = V/(2L) = ½: ε = t/2 is linear, BDF1 integrates it exactly, and IDA took steps up to
     0.3 at order 1 — with the energy accumulators out of the error test the wall work took backward
-    Euler's first-order error (work_in 0.3318, residual −0.23). Expected (closed form): σ = Kε + ηγ̇
-    = t/2 + 0.005, W = ∫₀¹ Vσ dt = 0.255, E_el = ∫Kε² dy = 0.25, the lost heating 2ηγ̇²·t = 0.005."""
+    Euler's first-order error (work_in 0.3318, residual −0.23). The same with r_m = 1e-6, T_m(0) = 1,
+    τ = 1e6 (QA 14a g_const): a meso-energy of 2e4 must not loosen the work's bound (work_in was
+    1.4e-3 off, the residual normalised by E_m read 2e-8). Expected (closed form): σ = Kε + ηγ̇
+    = t/2 + 0.005, W = ∫₀¹ Vσ dt = 0.255, E_el = ∫Kε² dy = 0.25 (τ = 1e6: 1e-6 relative)."""
     case = case_from_dict(
         {
             "name": "easy",
             "material": {
                 "K": 1.0,
                 "eta": 0.01,
-                "relaxation": {"law": "power", "n": 1.0, "lambda": 10.0},
-                "meso": {"r_m": 1.0, "T1": 0.1},
+                "relaxation": (
+                    {"law": "power", "n": 1.0, "lambda": 10.0}
+                    if "T1" in meso
+                    else {"law": "constant", "tau": 1e6}
+                ),
+                "meso": meso,
             },
             "gap": {"L": 1.0, "elements": 10},
             "drive": {"control": "rate", "value": 1.0},
-            "initial": {"T_m": 0.0},
+            "initial": {"T_m": 0.0 if "T1" in meso else 1.0},
             "time": {"t_end": 1.0},
             "output": {"times": {"count": 4}},
         }
     )
     fin = gap.solve(case, Recorder())
     e = fin.energy
-    assert fin.final["wall_stress"] == pytest.approx(0.505, rel=1e-9)
-    assert e["E_el"] == pytest.approx(0.25, rel=1e-9)
+    assert fin.final["wall_stress"] == pytest.approx(0.505, rel=1e-6)
+    assert e["E_el"] == pytest.approx(0.25, rel=2e-6)
     assert e["work_in"] == pytest.approx(0.255, rel=1e-6)  # rtol 1e-6
     assert abs(e["residual"]) < 1e-6

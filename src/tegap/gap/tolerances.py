@@ -79,26 +79,41 @@ def stress_reference(P: GapProblem, k_max: float) -> float:
     return sig_ref
 
 
-def energy_atol(P: GapProblem, k_max: float) -> float:
-    """The absolute tolerance of the energy bookkeeping (the accumulators of each dissipation term,
-    wall work and wall heat; energy per unit wall area): what `time.atol` on ε and on θ is worth across
-    the gap, L·(σ_ref·atol + C·atol_θ) — an elastic energy or dissipation moves by σ·δε per unit
-    length, a meso-energy by C·δθ (C the θ capacity, `MaterialModel.capacity`).
+MESO_ENERGY_TERMS = ("dissipated_meso", "flux_lower", "flux_upper")  # in units of C·θ
+
+
+def energy_atol(P: GapProblem, k_max: float) -> tuple[float, float]:
+    """The absolute tolerances of the energy bookkeeping (the accumulators of each dissipation term,
+    wall work and wall heat; energy per unit wall area), rtol of the gap's energy scales:
+    (mechanical, meso) = (rtol·L·σ_ref, rtol·L·C·θ_s) — an elastic state of strain ~1 at the flow
+    stress σ_ref for the work and the mechanical dissipation, the meso-energy of θ's natural scale
+    θ_s (`theta_scale`; C the θ capacity, `MaterialModel.capacity`) for the meso dissipation and the
+    wall heat (`MESO_ENERGY_TERMS`).
 
     The accumulators were out of IDA's error test (as IDAS leaves out quadratures), on the view that
     they follow the fields' steps at the fields' order. They do not when the fields are easy: QA 14a
     HIGH-1, an elastic solid held at θ ≡ 0 (Eq. (41)) loading at a constant rate has ε linear in t,
     which BDF1 integrates exactly, so IDA stayed at order 1 with steps up to 0.3 while the wall work
     W = ∫Vσ dt, quadratic in t, took backward Euler's first-order error: work_in 0.3318 for 0.255 and
-    an energy residual −0.23 (with the fields exact); −0.081 and −0.0082 at max_step 0.1 and 0.01.
-    In the error test: work_in 0.2550000000016, residual −6e-12, 52 steps instead of 44. They are a
-    handful of unknowns (one per term), so IDA's vector work does not grow; the quick bench's
-    transient meets its probe target at rtol 3e-4 instead of 1e-4 (93 steps instead of 115 at 10³),
-    the stationary band takes 166 steps instead of 170. The stationary band at rtol 1e-10 with BDF
-    order 5, which once failed with a gap integral in the error test, runs (N = 100, 1000; P1, P2)."""
-    tm = P.case.time
-    a_theta = tm.atol if tm.atol_theta is None else tm.atol_theta
-    return P.mesh.L * (stress_reference(P, k_max) * tm.atol + P.model.capacity * a_theta)
+    an energy residual −0.23 (the fields exact); −0.081 and −0.0082 at max_step 0.1 and 0.01. Now
+    0.25500000609 and −2.4e-8 at rtol 1e-6 (test).
+    * Why rtol of a scale, not atol's worth (L·σ_ref·atol, a first form): that bound held the
+      energy to rtol·|W| wherever W is not tiny, tighter than the fields need on banding transients
+      — the bench's transient at 10³ elements, rtol 3e-4, took other steps with a probe error of
+      1.5e-4 against 9.9e-5, and its calibration fell to rtol 1e-4 (10⁵ elements: 10.4 s against
+      8.3 s). With rtol·L·σ_ref its steps and probe are those of the energy out of the test at every
+      rung of the ladder (1e-3 … 1e-4).
+    * Why two scales: one L·(σ_ref + C·θ_s) for all let a meso-energy of 2e4 (r_m = 1e-6, QA 14a)
+      loosen the work's bound to 0.04: work_in 1.4e-3 off while the normalised residual read 2e-8.
+    They are a handful of unknowns (one per term), so IDA's vector work does not grow."""
+    from tegap.config.solver_rules import theta_scale
+
+    rtol, L = P.case.time.rtol, P.mesh.L
+    mech = rtol * L * stress_reference(P, k_max)
+    meso = rtol * L * P.model.capacity * theta_scale(P.case)
+    ok = [x for x in (mech, meso) if np.isfinite(x) and x > 0]
+    floor = min(ok) if ok else P.case.time.atol  # η = 0 has no meso capacity (C ∝ η): the other
+    return tuple(x if np.isfinite(x) and x > 0 else floor for x in (mech, meso))
 
 
 def atol_vector(P: GapProblem) -> np.ndarray:
@@ -147,5 +162,11 @@ def atol_vector(P: GapProblem) -> np.ndarray:
         if np.isfinite(implied) and implied > 0:
             a[is_v] = np.maximum(a[is_v], implied)
     if not P.layout.acc_per_element:
-        a[P.layout.field == "energy"] = energy_atol(P, k_max)
+        lay = P.layout
+        mech, meso = energy_atol(P, k_max)
+        a[lay.field == "energy"] = mech
+        for name in MESO_ENERGY_TERMS:
+            idx = lay.acc.get(name, lay.glob.get(name))
+            if idx is not None:
+                a[idx] = meso
     return a

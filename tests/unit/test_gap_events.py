@@ -109,9 +109,10 @@ def test_a_failure_without_a_time_from_ida_reports_the_last_time_reached(monkeyp
 def test_a_cold_start_failure_under_a_sublinear_power_law_names_theta_reg(tmp_path):
     """QA 10b: T_m = 0, 1/τ ∝ T_m^0.5, the default θ_reg = 1e-20·θ_s = 2.1e-23 put the rate's slope at
     θ = 0 at 1e17 and IDA's first steps failed ('Convergence tests failed …', no remedy named); the
-    message now names θ_reg and its slope. (Since the energy bookkeeping is in the error test, QA
-    14a, that default runs — V/2L = 0.0397406 as the ODE core's γ̇ —, so θ_reg = 1e-30, slope 1e25,
-    makes the failure: IDA's consistent initial values.) With θ_reg = 1e-12 the case runs."""
+    message now names θ_reg and its slope. (Whether that default fails depends on IDA's step
+    choices: with a first, tight form of the energy bookkeeping's tolerance (QA 14a) it ran, V/2L =
+    0.0397406 as the ODE core's γ̇. θ_reg = 1e-30, slope 1e25, fails in any case, at IDA's
+    consistent initial values, which now name θ_reg too.) With θ_reg = 1e-12 the case runs."""
     from tegap.run import run_case
 
     raw = {
@@ -207,9 +208,9 @@ def test_theta_below_zero_with_the_consistent_p1_mass_names_the_lumped_one(tmp_p
 def test_a_run_stopped_by_the_step_count_says_where_theta_first_went_negative(monkeypatch):
     """README promises the first step where θ went below 0 in the message of any failure after it
     (QA 7: it was in summary.json only). The trigger was a θ runaway at Eq. (41)'s unstable fixed
-    point that then stopped IDA on max_steps; since the energy bookkeeping is in the error test
-    (QA 14a) that case runs, so the dip (−1e-6 at a real step) and IDA's step-count stop are
-    injected here."""
+    point that then stopped IDA on max_steps — a trigger that depends on IDA's step choices (with a
+    first form of the energy bookkeeping's tolerance, QA 14a, that case ran) — so the dip (−1e-6 at
+    a real step) and IDA's step-count stop are injected here."""
     P = build_problem(case_from_dict(_raw()))
     stepper = Stepper(P, Residual(P))
     real_step = stepper.ida.step
@@ -275,8 +276,8 @@ def test_a_first_step_that_fails_its_error_test_is_retried_with_algebraic_rates(
 ):
     """IDA's initial condition leaves the algebraic unknowns' rates (v̇) at 0, so the first predictor
     can miss v and the first step's error test fail down to h_min (status −3 at t0: a rate ramp from
-    rest at atol·V_ref = 3e-12 did, before the energy bookkeeping joined the error test). The
-    stepper then restarts with v̇ from a second consistent state. The failure is injected once;
+    rest at atol·V_ref = 3e-12 does, `test_gap_uniform_limit`, but that depends on IDA's first
+    step). The stepper then restarts with v̇ from a second consistent state. The failure is injected once;
     expected: the retry, and the same result as a run without it."""
     raw = _raw(drive={"control": "rate", "protocol": [{"ramp_to": 3.0, "until": 0.8}]})
     P = build_problem(case_from_dict(raw))

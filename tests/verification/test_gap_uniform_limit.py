@@ -220,8 +220,9 @@ def test_wall_ramp_from_rest_at_a_tight_velocity_tolerance():
     """A rate ramp from rest with atol·V_ref = 3e-12 on v: IDA's first predictor lacks v̇ (its
     initial condition leaves the algebraic rates at 0) and the first step's error test failed down to
     h_min (black-box QA); the stepper retries with consistent algebraic rates (`test_gap_events`).
-    Since the energy bookkeeping is in the error test (QA 14a) IDA's first step is smaller and
-    passes. Expected either way: the ODE core."""
+    (Whether the first step fails depends on IDA's first step size: with a first, tight form of the
+    energy bookkeeping's tolerance, QA 14a, it passed; the retry has its own test.) Expected either
+    way: the ODE core."""
     from tegap import uniform
 
     raw = {

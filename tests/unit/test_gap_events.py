@@ -161,9 +161,10 @@ def test_static_yield_root_sees_a_p2_strain_at_the_element_ends():
 
 
 def test_theta_below_zero_with_the_consistent_p1_mass_names_the_lumped_one(tmp_path):
-    """QA 10b: a T_m step from 0 (h = 0.34 healing lengths, so `auto` keeps P1's consistent θ mass)
+    """QA 10b: a T_m step from 0 (h = 0.34 healing lengths, so `auto` kept P1's consistent θ mass)
     took θ to −0.047 and the run failed without a remedy; the reason now names gap.theta_mass:
-    lumped, with which the same case runs."""
+    lumped, with which the same case runs — and since QA 14a MED-2 `auto` lumps wherever θ starts
+    with a jump (`initial_theta_jumps`), so the consistent mass is chosen here to fail."""
     from tegap.run import run_case
 
     raw = {
@@ -178,7 +179,7 @@ def test_theta_below_zero_with_the_consistent_p1_mass_names_the_lumped_one(tmp_p
             "corotational": True,
             "strain_diffusion": 0.06899,
         },
-        "gap": {"L": 7.617, "elements": 91, "order": 1},
+        "gap": {"L": 7.617, "elements": 91, "order": 1, "theta_mass": "consistent"},
         "drive": {
             "control": "rate",
             "protocol": [{"until": 1.065, "ramp_to": 1.737}],
@@ -203,6 +204,8 @@ def test_theta_below_zero_with_the_consistent_p1_mass_names_the_lumped_one(tmp_p
     assert "gap.theta_mass: lumped" in str(err.value)
     raw["gap"]["theta_mass"] = "lumped"
     assert run_case(case_from_dict(raw), tmp_path / "b", quiet=True)["status"] == "ok"
+    raw["gap"]["theta_mass"] = "auto"  # the T_m step: auto lumps
+    assert run_case(case_from_dict(raw), tmp_path / "c", quiet=True)["status"] == "ok"
 
 
 def test_a_run_stopped_by_the_step_count_says_where_theta_first_went_negative(monkeypatch):

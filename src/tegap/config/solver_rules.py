@@ -7,6 +7,7 @@ import dataclasses
 import math
 
 from tegap.config import schema as s
+from tegap.config.profile_values import field_value
 from tegap.config.raw import UNIFORM_GAP_ELEMENTS, UNIFORM_GAP_L
 from tegap.errors import CaseError
 
@@ -142,6 +143,57 @@ def case_notes(case: s.Case) -> list[str]:
     notes += _eps_d_notes(case)
     notes += _theta_space_notes(case)
     notes += _local_theta_contrast_notes(case)
+    notes += _wall_theta_jump_notes(case)
+    return notes
+
+
+def wall_theta_jumps(case: s.Case) -> list[tuple[str, float, float]]:
+    """(wall, wall T_m, initial T_m there) for each wall whose `material.meso.wall_T_m` differs from
+    the initial T_m at that wall (beyond 1e-9 relative): θ jumps there at t = 0."""
+    g = case.gap
+    L = g.L if g is not None else UNIFORM_GAP_L
+    out = []
+    for wall, y in (("lower", 0.0), ("upper", L)):
+        t_w = getattr(case.material.meso.wall_T_m, wall)
+        if t_w is None:
+            continue
+        t_0 = float(field_value(case.initial.T_m, [y])[0])
+        if abs(t_0 - t_w) > 1e-9 * max(abs(t_0), abs(t_w)):
+            out.append((wall, float(t_w), t_0))
+    return out
+
+
+def initial_theta_jumps(case: s.Case) -> bool:
+    """The initial T_m jumps somewhere: a step or band profile with unequal levels, or a wall T_m
+    unlike the initial T_m at its wall (`wall_theta_jumps`)."""
+    p = case.initial.T_m
+    if getattr(p, "type", None) == "step" and p.left != p.right:
+        return True
+    if getattr(p, "type", None) == "band" and p.inside != p.outside:
+        return True
+    return bool(wall_theta_jumps(case))
+
+
+def _wall_theta_jump_notes(case: s.Case) -> list[str]:
+    """A wall T_m unlike the initial T_m at that wall: θ jumps there at t = 0 (QA 14a MED-2)."""
+    if runs_on_ode_core(case):
+        return []
+    D = case.material.meso.D
+    notes = []
+    for wall, t_w, t_0 in wall_theta_jumps(case):
+        carry = (
+            "with D = 0 nothing carries it into the gap (θ is local): the wall node alone holds it"
+            if D == 0
+            else f"only the θ diffusion (D = {D:g}) carries it in, through a layer √(D·t) thinner "
+            "than an element at first"
+        )
+        notes.append(
+            f"material.meso.wall_T_m.{wall} = {t_w:g} but initial.T_m there is {t_0:g}: θ jumps at "
+            f"the {wall} wall at t = 0 and {carry}; P1 lumps θ's mass then (`gap.theta_mass: auto`: "
+            "the consistent mass went below 0 or took 10× the steps), and P2 may crawl (QA 14a: "
+            "D ≤ 0.01, 100 000 steps); an initial T_m that meets the wall value (e.g. a tanh "
+            "profile) starts smoothly"
+        )
     return notes
 
 

@@ -16,7 +16,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 import skfem
 
-from tegap.config.solver_rules import discontinuous_theta, profile_max
+from tegap.config.solver_rules import discontinuous_theta, initial_theta_jumps, profile_max
 from tegap.drive import DriveSignal
 from tegap.errors import CaseError
 from tegap.gap import density, profiles
@@ -165,10 +165,17 @@ def lumped_theta_p1(case, h: np.ndarray) -> bool:
     −1e-5 to −3e-5, at the seed edge or the band front), none at h = 1.67ℓ, 1.25ℓ, 1ℓ, 0.5ℓ. `auto`
     lumps where h > ℓ on the coarsest element (D = 0 included: θ is then local, and lumped it stays
     ≥ 0 — the lumped matrix is an M-matrix at every Δt); a resolved healing length keeps the
-    consistent mass (more accurate there, and 4x fewer Jacobians on the S1 band)."""
+    consistent mass (more accurate there, and 4x fewer Jacobians on the S1 band) — but not where θ
+    starts with a jump (`initial_theta_jumps`: a step or band initial T_m, or a wall T_m unlike the
+    initial T_m at its wall): the jump's layer takes short steps, where the consistent mass is no
+    M-matrix at any h (QA 14a MED-2: a wall jump at D = 0.1, h = 0.16ℓ took 12 162 steps consistent
+    against 1 293 lumped; a band initial T_m at h = 0.8ℓ and a wall jump at h = 0.14ℓ failed with
+    θ < 0 under the consistent mass and run lumped)."""
     choice = case.gap.theta_mass if case.gap is not None else "auto"
     if choice != "auto":
         return choice == "lumped"
+    if initial_theta_jumps(case):  # a θ jump at t = 0: the short steps of its layer
+        return True
     meso = case.material.meso
     healing_sq = meso.D / meso.r_m  # ℓ²
     return bool(healing_sq < float(np.max(h)) ** 2 * (1.0 - 1e-9))  # h = ℓ exactly: consistent

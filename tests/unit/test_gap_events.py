@@ -312,3 +312,20 @@ def test_a_first_step_that_fails_its_error_test_is_retried_with_algebraic_rates(
     ref = gap.solve(case_from_dict(raw), Recorder())
     assert out.t == pytest.approx(1.0)
     assert float(out.y[P.layout.v_upper]) == pytest.approx(ref.final["wall_velocity"], rel=1e-9)
+
+
+def test_history_wall_velocity_is_the_prescribed_one_under_rate_control():
+    """QA 14a LOW-3: at output times IDA interpolates every unknown, the Dirichlet wall velocity too
+    (here 1.8e-4 off at rtol 1e-4):
+    history's wall_velocity read 0.0052670274 where V(t) = 0.0052670202 (rtol 1e-4). Expected: the
+    oscillation V(t) = 0.5 + cos(3t) (INTERFACE.md: mean + amplitude·cos(ωt)) to round-off."""
+    raw = _raw(
+        drive={"control": "rate", "oscillation": {"amplitude": 1.0, "omega": 3.0, "mean": 0.5}},
+        time={"t_end": 2.0, "rtol": 1e-4, "atol": 1e-7},
+        output={"times": {"every": 0.1}, "plots": False, "vtu": False},
+    )
+    rec = Recorder()
+    gap.solve(case_from_dict(raw), rec)
+    t = np.asarray(rec.column("t"))
+    expected = 0.5 + np.cos(3.0 * t)
+    np.testing.assert_allclose(rec.column("wall_velocity"), expected, rtol=1e-14, atol=1e-15)

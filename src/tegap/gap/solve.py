@@ -61,6 +61,18 @@ def _so_far(prior: dict, counts: dict, theta_min: dict) -> dict:
     return out
 
 
+def _prescribed_walls(P: GapProblem, R: Residual, t: float, y: np.ndarray) -> np.ndarray:
+    """y with the wall velocities of a rate-controlled run set to their prescribed values at t. At
+    an output time IDA interpolates every unknown, the algebraic Dirichlet ones too (QA 14a LOW-3:
+    history's wall_velocity 0.0052670274 where V(t) = 0.0052670202, rtol 1e-4)."""
+    if P.control != "rate":
+        return y
+    y = y.copy()
+    y[P.layout.v_lower] = 0.0
+    y[P.layout.v_upper] = float(R.drive.value(t))
+    return y
+
+
 def run_problem(
     P: GapProblem,
     observer: Observer,
@@ -92,7 +104,7 @@ def run_problem(
     floor = RateFloorWatch(P)
 
     def emit(t, y, yp):
-        frame = make_frame(P, R, t, y, yp)
+        frame = make_frame(P, R, t, _prescribed_walls(P, R, t, y), yp)
         floor.see(frame)
         observer.frame(frame)
         log.info(

@@ -75,12 +75,11 @@ def test_qa10a_creep_whose_band_edge_root_hit_zero_twice_runs_to_the_end():
     assert rec.column("wall_stress") == pytest.approx(0.3313, rel=1e-6)
 
 
-def test_a_failure_without_a_time_from_ida_reports_the_last_time_reached(monkeypatch):
-    """scikit-sundae leaves `t` unset on some IDA errors (IDA_ILL_INPUT: 6.9e-310 in the message and
-    in summary.json's failure.t, QA 10a): the failure then carries the last time IDA reached."""
-    P = build_problem(case_from_dict(_raw()))
-    R = Residual(P)
-    stepper = Stepper(P, R)
+def _failing_second_step(monkeypatch, stepper, status: int, t: float, message: str, first=None):
+    """Make IDA's second `step` call return a failure (status, t, message); `first(res)` may act
+    on the first call's real result. Returns the run's RunFailure over legs [0, 0.5, 1]."""
+    from tegap.gap.initial import initial_state
+
     real_step = stepper.ida.step
     calls = {"n": 0}
 
@@ -88,22 +87,50 @@ def test_a_failure_without_a_time_from_ida_reports_the_last_time_reached(monkeyp
         calls["n"] += 1
         res = real_step(tout, **kw)
         if calls["n"] < 2:
+            if first is not None:
+                first(res)
             return res
         bad = types.SimpleNamespace(**{k: getattr(res, k) for k in ("y", "yp", "nfev", "njev")})
-        bad.success, bad.status, bad.t = False, -22, 6.9e-310
-        bad.message = "One of the function inputs is invalid."
+        bad.success, bad.status, bad.t, bad.message = False, status, t, message
         return bad
 
     monkeypatch.setattr(stepper.ida, "step", step)
-    from tegap.gap.initial import initial_state
-
-    y0 = initial_state(P)
+    y0 = initial_state(stepper.P)
     legs = [np.array([0.0, 0.5, 1.0])]
     with pytest.raises(RunFailure) as err:
         stepper.run(legs, y0, np.zeros_like(y0), lambda *a: None, first=True, t_out=legs[0])
-    t_fail = err.value.t
+    return err.value
+
+
+def test_a_failure_without_a_time_from_ida_reports_the_last_time_reached(monkeypatch):
+    """scikit-sundae leaves `t` unset on some IDA errors (IDA_ILL_INPUT: 6.9e-310 in the message and
+    in summary.json's failure.t, QA 10a): the failure then carries the last time IDA reached."""
+    P = build_problem(case_from_dict(_raw()))
+    stepper = Stepper(P, Residual(P))
+    err = _failing_second_step(
+        monkeypatch, stepper, -22, 6.9e-310, "One of the function inputs is invalid."
+    )
+    t_fail = err.t
     assert 0.5 <= t_fail <= 1.0, t_fail
-    assert "e-310" not in str(err.value)
+    assert "e-310" not in str(err)
+
+
+def _cold_start(theta_reg: float) -> dict:
+    """QA 10b's cold start: T_m = 0 under 1/τ ∝ T_m^0.5 and Σ = 0.9052."""
+    return {
+        "name": "cold-start",
+        "material": {
+            "K": 4.573,
+            "eta": 15.35,
+            "relaxation": {"law": "power", "n": 0.5, "lambda": 5.302, "theta_reg": theta_reg},
+            "meso": {"r_m": 0.2418, "f": 0.7699},
+        },
+        "gap": {"L": 1.0, "elements": 16},
+        "drive": {"control": "stress", "value": 0.9052},
+        "initial": {"T_m": 0.0, "eps_e": 0.1813},
+        "time": {"t_end": 5.0, "rtol": 1e-6, "atol": 1e-10},
+        "output": {"times": {"count": 5}, "plots": False, "vtu": False},
+    }
 
 
 def test_a_cold_start_failure_under_a_sublinear_power_law_names_theta_reg(tmp_path):
@@ -115,20 +142,7 @@ def test_a_cold_start_failure_under_a_sublinear_power_law_names_theta_reg(tmp_pa
     consistent initial values, which now name θ_reg too.) With θ_reg = 1e-12 the case runs."""
     from tegap.run import run_case
 
-    raw = {
-        "name": "cold-start",
-        "material": {
-            "K": 4.573,
-            "eta": 15.35,
-            "relaxation": {"law": "power", "n": 0.5, "lambda": 5.302, "theta_reg": 1e-30},
-            "meso": {"r_m": 0.2418, "f": 0.7699},
-        },
-        "gap": {"L": 1.0, "elements": 16},
-        "drive": {"control": "stress", "value": 0.9052},
-        "initial": {"T_m": 0.0, "eps_e": 0.1813},
-        "time": {"t_end": 5.0, "rtol": 1e-6, "atol": 1e-10},
-        "output": {"times": {"count": 5}, "plots": False, "vtu": False},
-    }
+    raw = _cold_start(1e-30)
     with pytest.raises(RunFailure):
         run_case(case_from_dict(raw), tmp_path / "a", quiet=True)
     s = json.loads((tmp_path / "a" / "summary.json").read_text())
@@ -216,52 +230,20 @@ def test_a_run_stopped_by_the_step_count_says_where_theta_first_went_negative(mo
     a real step) and IDA's step-count stop are injected here."""
     P = build_problem(case_from_dict(_raw()))
     stepper = Stepper(P, Residual(P))
-    real_step = stepper.ida.step
-    calls = {"n": 0}
 
-    def step(tout, **kw):
-        calls["n"] += 1
-        res = real_step(tout, **kw)
-        if calls["n"] < 2:
-            y = res.y.copy()
-            y[P.layout.theta[3]] = -1e-6  # beyond round-off: θ of order 0.04
-            stepper.theta.see_step(0.25, y)
-            return res
-        bad = types.SimpleNamespace(**{k: getattr(res, k) for k in ("y", "yp", "nfev", "njev")})
-        bad.success, bad.status, bad.t = False, -1, 0.75
-        bad.message = "Could not reach endpoint after 'max_num_steps'."
-        return bad
+    def dip(res):
+        y = res.y.copy()
+        y[P.layout.theta[3]] = -1e-6  # beyond round-off: θ of order 0.04
+        stepper.theta.see_step(0.25, y)
 
-    monkeypatch.setattr(stepper.ida, "step", step)
-    from tegap.gap.initial import initial_state
-
-    y0 = initial_state(P)
-    legs = [np.array([0.0, 0.5, 1.0])]
-    with pytest.raises(RunFailure) as err:
-        stepper.run(legs, y0, np.zeros_like(y0), lambda *a: None, first=True, t_out=legs[0])
-    first = err.value.extra["theta_first_negative"]
+    err = _failing_second_step(
+        monkeypatch, stepper, -1, 0.75, "Could not reach endpoint after 'max_num_steps'.", dip
+    )
+    first = err.extra["theta_first_negative"]
     assert first["value"] == -1e-6 and first["t"] == 0.25
     assert first["y"] == pytest.approx(float(P.layout.pos[P.layout.theta[3]]))
-    assert "first below 0 (-1e-06) at the step t = 0.25" in str(err.value)
-    assert err.value.kind == "too_many_steps"
-
-
-def _cold_start(theta_reg: float) -> dict:
-    """QA 10b's cold start: T_m = 0 under 1/τ ∝ T_m^0.5 and Σ = 0.9052 (see the test above)."""
-    return {
-        "name": "cold-start",
-        "material": {
-            "K": 4.573,
-            "eta": 15.35,
-            "relaxation": {"law": "power", "n": 0.5, "lambda": 5.302, "theta_reg": theta_reg},
-            "meso": {"r_m": 0.2418, "f": 0.7699},
-        },
-        "gap": {"L": 1.0, "elements": 16},
-        "drive": {"control": "stress", "value": 0.9052},
-        "initial": {"T_m": 0.0, "eps_e": 0.1813},
-        "time": {"t_end": 5.0, "rtol": 1e-6, "atol": 1e-10},
-        "output": {"times": {"count": 5}, "plots": False, "vtu": False},
-    }
+    assert "first below 0 (-1e-06) at the step t = 0.25" in str(err)
+    assert err.kind == "too_many_steps"
 
 
 def test_sundials_messages_of_a_gap_failure_are_log_records_not_stdout(capsys, caplog):

@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from tegap.config.solver_rules import profile_max
+from tegap.config.solver_rules import profile_max, theta_scale
 from tegap.gap.problem import GapProblem
 
 
@@ -106,8 +106,6 @@ def energy_atol(P: GapProblem, k_max: float) -> tuple[float, float]:
     * Why two scales: one L·(σ_ref + C·θ_s) for all let a meso-energy of 2e4 (r_m = 1e-6, QA 14a)
       loosen the work's bound to 0.04: work_in 1.4e-3 off while the normalised residual read 2e-8.
     They are a handful of unknowns (one per term), so IDA's vector work does not grow."""
-    from tegap.config.solver_rules import theta_scale
-
     rtol, L = P.case.time.rtol, P.mesh.L
     mech = rtol * L * stress_reference(P, k_max)
     meso = rtol * L * P.model.capacity * theta_scale(P.case)

@@ -404,17 +404,6 @@ def theta_scale(case: s.Case) -> float:
     return theta if theta > 0 and math.isfinite(theta) else 1.0
 
 
-def theta_row_scale(case: s.Case) -> float:
-    """θ_ref of the gap's θ rows in the band LU (`tegap.gap.newton.BandNewton._row_scaling`): the
-    smallest of θ's natural scales in the case's units — (f·γ̇_ref)² (`theta_scale`), the largest
-    initial T_m², and T₁² of aging (meso and elasticity) where set; 1 if none is positive."""
-    m = case.material
-    scales = [theta_scale(case), profile_max(case.initial.T_m) ** 2]
-    scales += [t1 * t1 for t1 in (m.meso.T1, m.elasticity.T1) if t1]
-    scales = [x for x in scales if x > 0 and math.isfinite(x)]
-    return min(scales, default=1.0)
-
-
 def runs_on_ode_core(case: s.Case) -> bool:
     """The case runs on the uniform ODE core (the rule of `tegap.run.choose_solver`)."""
     if case.flow_curve is not None or case.solver == "uniform":

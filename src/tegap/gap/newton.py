@@ -34,7 +34,6 @@ from scipy.linalg.blas import dgbmv
 from scipy.linalg.lapack import dgbtrf, dgbtrs
 from sksundae.ida import IDAJacTimes, IDAPrecond
 
-from tegap.config.solver_rules import theta_row_scale
 from tegap.gap.jacobian import JacobianPlan
 from tegap.gap.residual import Residual
 
@@ -190,37 +189,17 @@ class BandNewton:
 
     def _row_scaling(self, R: Residual) -> tuple[np.ndarray | None, np.ndarray | None]:
         """Row factors d of the factored block, D·A z = D r, so that partial pivoting does not
-        depend on the case's units (pivoting compares a column's entries across rows, whose units
-        are those of the rows' equations).
-
-        * Momentum rows, 1/η: a momentum row ∫(ηγ̇ + σ^e)∂_yφ is in stress units (v column ~η/h, ε
-          column ~K) where a strain row ε̇ − ½∂_yv + … is in 1/time (v column ~1/h, ε column ~c_j);
-          1/η puts both in the same units, column by column. QA 13b: a stopped gap relaxing a
-          pre-strain ran in s/m but failed IDA's corrector test at h = 4e-15 in h/mm (η/h 1e5× below
-          the strain rows' ½/h in the v columns, against 25× in s/m).
-        * θ rows, 1/θ_ref (`theta_row_scale`: the smallest of θ's natural scales): a θ row
-          θ̇ − r_m(f²γ̇² − θ) + … is in θ/time with θ = T_m² in 1/time², so against the strain rows
-          its entries grow as the square of the time unit. QA 13c MED-1: the stopped gap relaxing
-          a pre-strain at T_m(0) > 0 ran in s but failed the corrector test at t = 6.8e-12 in units
-          of 100 years and at 5.7e-17 in kyr (θ ~ 1e19: the LU's round-off on the θ rows swamps the
-          strain rows); now the same steps in ns, µs, s, 100 yr and kyr. Why the smallest scale:
-          θ rows smaller than the other entries of their columns lose their pivots, and an aging
-          gap held at θ ≡ 0 (an unstable fixed point, Σ = 1, η = 0.1, T₁ = 0.1) then leaves it by
-          round-off: with 1/(f·γ̇_ref)² = 1/100 it stalled, with 1/r_m² it flowed at −0.46 instead
-          of 0.952 at r_m = 10, and with no factor at all (the old code) it flowed at 1.83× the
-          closed form in µs. With T₁² = 0.01 it holds θ ≡ 0 at r_m = 0.1–100 and in ns to kyr,
-          and the relaxation runs with its θ rows anywhere from 1e-12 to 1e6 of those in s.
-
-        Returns (d over the coupled unknowns, d at every slot of the (2kl + ku + 1, nc) band array),
-        or (None, None) when every factor is 1."""
-        field_ = np.asarray(R.P.layout.field)[self.cidx]
-        m = R.P.model.material
-        d = np.ones(len(field_))
-        if m.eta > 0:
-            d[field_ == "v"] = 1.0 / float(m.eta)
-        d[field_ == "theta"] = 1.0 / theta_row_scale(R.P.case)
-        if np.all(d == 1.0):
+        depend on the case's units: a momentum row ∫(ηγ̇ + σ^e)∂_yφ is in stress units (v column
+        ~η/h, ε column ~K) where a strain row ε̇ − ½∂_yv + … is in 1/time (v column ~1/h, ε column
+        ~c_j); 1/η puts both in the same units, column by column. QA 13b: a stopped gap relaxing a
+        pre-strain ran in s/m but failed IDA's corrector test at h = 4e-15 in h/mm (η/h 1e5× below
+        the strain rows' ½/h in the v columns, against 25× in s/m). Returns (d over the coupled
+        unknowns, d at every slot of the (2kl + ku + 1, nc) band array), or (None, None) without η."""
+        eta = float(R.P.model.material.eta)
+        if not eta > 0:
             return None, None
+        field_ = np.asarray(R.P.layout.field)[self.cidx]
+        d = np.where(field_ == "v", 1.0 / eta, 1.0)
         nc, kl, ku = self.nc, self.kl, self.ku
         ld = 2 * kl + ku + 1
         r = np.arange(ld)[:, None]

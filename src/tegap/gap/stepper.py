@@ -236,11 +236,10 @@ class Stepper:
         """What to try when IDA's consistent initial values fail (line search, or a v tolerance near
         round-off: measured, a rate oscillation at atol 1e-14 and a stopped gap relaxing from an uneven
         pre-strain at atol 1e-13 both started at atol 1e-12); a start from T_m = 0 under a sublinear
-        power law names θ_reg instead (`ThetaWatch.cold_start_hint`: QA 10b's cold start at θ_reg =
-        1e-30, slope 1e25, fails here, at the line search)."""
+        power law names θ_reg too (`ThetaWatch.cold_start_hint`: QA 10b's cold start at θ_reg =
+        1e-30, slope 1e25, fails here, at the line search), after the tolerance, not instead of it
+        (QA 14b: a stress start from T_m = 0 that a larger atol let start got only the θ_reg hint)."""
         cold = self.theta.cold_start_hint(y)
-        if cold:
-            return cold
         lay = self.P.layout
         atol_v = float(np.min(self._atol[lay.field == "v"]))
         near = atol_v < 1e-13 * velocity_scale(self.P)
@@ -248,6 +247,7 @@ class Stepper:
             f"; v's absolute tolerance is {atol_v:.2g}"
             + (" (near its round-off)" if near else "")
             + ": a larger time.atol (e.g. 1e-12) or rtol may let it start"
+            + cold
         )
 
     def _is_banded(self, y: np.ndarray) -> bool:

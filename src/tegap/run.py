@@ -148,7 +148,7 @@ def run_case(
     Returns the summary dict (as written to summary.json). Raises `RunFailure` after writing a failed
     summary when the run stops early.
     """
-    from tegap.analysis import run_analysis
+    from tegap.analysis.dispatch import run_analysis, unavailable
     from tegap.io.observers import OutputObserver
 
     out = Path(out_dir) if out_dir is not None else Path("runs") / case.name
@@ -176,6 +176,7 @@ def run_case(
         final = solve(case, observer, **kwargs)
     except RunFailure as failure:
         writer.summary_extra["stats"] = {"wall_time_s": time.perf_counter() - t0}
+        writer.summary_extra["analysis"] = unavailable(case, "the run failed: no final state")
         observer.fail(failure)
         raise
     except (
@@ -199,7 +200,11 @@ def run_case(
     stats = dict(final.stats)
     stats.setdefault("wall_time_s", time.perf_counter() - t0)
     final = Final(final.final, final.energy, stats, final.extra)
-    analysis = run_analysis(case, recorder.frames) if recorder.frames else {}
+    analysis = (
+        run_analysis(case, recorder.frames)
+        if recorder.frames
+        else unavailable(case, "no frames recorded")
+    )
     _report_analyses(case.name, analysis)
     writer.summary_extra["analysis"] = analysis
     writer.summary_extra["solver"] = kind

@@ -140,3 +140,38 @@ def test_a_failed_analysis_keeps_its_interface_keys_with_null():
             assert k in entry
     assert out["decay_length"]["field"] == "T_m" and out["decay_length"]["length"] is None
     assert out["moduli"]["G1"] is None and out["band_width"]["d"] is None
+
+
+def test_a_failed_run_keeps_the_analyses_it_was_asked_for(tmp_path):
+    """QA 14b: a run that failed wrote `analysis: {}` though the case asked for analyses; now each
+    requested section has its INTERFACE.md keys with null and the reason."""
+    import json
+
+    import pytest
+
+    from tegap.config import case_from_dict
+    from tegap.errors import RunFailure
+    from tegap.run import run_case
+
+    raw = {
+        "name": "fails",
+        "solver": "gap",
+        "material": {
+            "K": 4.573,
+            "eta": 15.35,
+            "relaxation": {"law": "power", "n": 0.5, "lambda": 5.302, "theta_reg": 1e-30},
+            "meso": {"r_m": 0.2418, "f": 0.7699},
+        },
+        "gap": {"L": 1.0, "elements": 16},
+        "drive": {"control": "stress", "value": 0.9052},
+        "initial": {"T_m": 0.0, "eps_e": 0.1813},
+        "time": {"t_end": 5.0, "rtol": 1e-6, "atol": 1e-10},
+        "output": {"times": {"count": 5}, "plots": False, "vtu": False},
+        "analysis": {"band_width": {}},
+    }
+    with pytest.raises(RunFailure):  # QA 10b's cold start at θ_reg = 1e-30: no consistent start
+        run_case(case_from_dict(raw), tmp_path / "a", quiet=True)
+    s = json.loads((tmp_path / "a" / "summary.json").read_text())
+    bw = s["analysis"]["band_width"]
+    assert s["status"] == "failed" and bw["d"] is None and "failed" in bw["reason"]
+    assert set(s["analysis"]) == {"band_width"}

@@ -47,6 +47,17 @@ def _guard(
         )
 
 
+def unavailable(case: Any, reason: str) -> dict[str, Any]:
+    """Every section `case.analysis` asks for, with its INTERFACE.md keys null and `reason` (a run
+    that failed or recorded no frame: QA 14b, its summary had `analysis: {}`)."""
+    spec = getattr(case, "analysis", None)
+    out: dict[str, Any] = {}
+    for section, keys in CONTRACT_KEYS.items():
+        if getattr(spec, section, None) is not None:
+            out[section] = {k: None for k in keys} | {"reason": reason}
+    return out
+
+
 def _omega(case: Any) -> float:
     osc = getattr(case.drive, "oscillation", None)
     if osc is None:

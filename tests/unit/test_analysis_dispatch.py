@@ -152,23 +152,9 @@ def test_a_failed_run_keeps_the_analyses_it_was_asked_for(tmp_path):
     from tegap.config import case_from_dict
     from tegap.errors import RunFailure
     from tegap.run import run_case
+    from tests.unit.test_gap_events import _cold_start
 
-    raw = {
-        "name": "fails",
-        "solver": "gap",
-        "material": {
-            "K": 4.573,
-            "eta": 15.35,
-            "relaxation": {"law": "power", "n": 0.5, "lambda": 5.302, "theta_reg": 1e-30},
-            "meso": {"r_m": 0.2418, "f": 0.7699},
-        },
-        "gap": {"L": 1.0, "elements": 16},
-        "drive": {"control": "stress", "value": 0.9052},
-        "initial": {"T_m": 0.0, "eps_e": 0.1813},
-        "time": {"t_end": 5.0, "rtol": 1e-6, "atol": 1e-10},
-        "output": {"times": {"count": 5}, "plots": False, "vtu": False},
-        "analysis": {"band_width": {}},
-    }
+    raw = _cold_start(1e-30) | {"solver": "gap", "analysis": {"band_width": {}}}
     with pytest.raises(RunFailure):  # QA 10b's cold start at θ_reg = 1e-30: no consistent start
         run_case(case_from_dict(raw), tmp_path / "a", quiet=True)
     s = json.loads((tmp_path / "a" / "summary.json").read_text())

@@ -172,11 +172,12 @@ def run_case(
         kwargs.update(_gap_restart_kwargs(case, out, resume, before=writer.flush))
         progress.checkpointed = "checkpoint" in kwargs
     t0 = time.perf_counter()
+    # what a failed summary says of the analyses asked for, whichever way the run stops (replaced below)
+    writer.summary_extra["analysis"] = unavailable(case, "the run failed: no final state")
     try:
         final = solve(case, observer, **kwargs)
     except RunFailure as failure:
         writer.summary_extra["stats"] = {"wall_time_s": time.perf_counter() - t0}
-        writer.summary_extra["analysis"] = unavailable(case, "the run failed: no final state")
         observer.fail(failure)
         raise
     except (

@@ -5,7 +5,7 @@
     (MODEL.md §2.7 with E_ρ and ∫M(∂μ₂)²) closes;
 (3) with T_m and ε frozen (no shear, θ = ε = 0) the ρ₂ equation alone reproduces a manufactured
     solution: L2 rate k for ρ₂ = ∂_yQ ∈ DG P_{k−1} (fit over 3 meshes), ≥ 2 for Q;
-(4) the residual's coupling stays inside the declared band (IDA's banded difference quotients rely
+(4) the residual's coupling stays inside the declared band (the banded difference quotients rely
     on it) and the analytic Jacobian refuses a mobile ρ₂ rather than returning a wrong matrix.
 """
 

@@ -17,7 +17,7 @@ energy accumulators get −∫ ∂D/∂u (D_el = 2g(σ^eε + σ^e_11ε_d), D_m =
 `jacobian(R, t, y, ẏ, c_j)` returns a scipy CSR matrix (slots = the unique entries; checked against
 finite differences in the tests); `tegap.gap.newton` gives the plan a destination map whose slots are
 the places in LAPACK band storage of IDA's Newton matrix. A mobile ρ₂ (`tegap.gap.density`) is not
-covered: IDA then uses its banded difference quotients.
+covered: it has banded difference quotients instead (`tegap.gap.fd_newton`).
 """
 
 from __future__ import annotations
@@ -477,7 +477,7 @@ class JacobianPlan:
 def jacobian(R: Residual, t: float, y: np.ndarray, yp: np.ndarray, cj: float) -> sp.csr_matrix:
     """The Jacobian of R.evaluate at (t, y, ẏ) as a sparse (banded) matrix."""
     if R.P.mobile:
-        raise ValueError("no analytic Jacobian for a mobile ρ₂: IDA uses difference quotients")
+        raise ValueError("no analytic Jacobian for a mobile ρ₂: it uses difference quotients")
     plan = getattr(R, "_jacobian_plan", None)
     if plan is None:
         plan = JacobianPlan(R)

@@ -205,8 +205,8 @@ def build_problem(
     """Discretise one case (see module docstring). `order` overrides `gap.order` (tests).
 
     `accumulators_last` (default: unless ρ₂ is mobile): energy accumulators after the field
-    unknowns, for the analytic Newton (`tegap.gap.newton`); IDA's difference-quotient band Jacobian
-    needs them in their element's block (`tegap.gap.spaces.build_layout`)."""
+    unknowns, for the analytic Newton (`tegap.gap.newton`); the banded difference quotients of
+    a mobile ρ₂ need them in their element's block (`tegap.gap.spaces.build_layout`)."""
     m = case.material
     mobile = m.density is not None and m.density.mode == "mobile"
     if mobile:

@@ -13,7 +13,7 @@ The θ mass and reaction use the point set `P.nodal` (P1: the Gauss quadrature, 
 the healing length is unresolved; P2: the Gauss–Lobatto points, lumped mass, see
 `tegap.gap.spaces.lobatto`; a local θ at P2 is DG P2 on the same points), and so do E_m and the
 meso terms. Accumulators:
-    ∂_t q = ∫ D per term (over each element for IDA's banded difference quotients, over the gap
+    ∂_t q = ∫ D per term (over each element for the banded difference quotients, over the gap
     for the analytic Newton),  ∂_t W = V σ(L),  ∂_t Q_wall = ½A · (θ-row reaction).
 All pointwise physics comes from `MaterialModel` at the quadrature points.
 A mobile ρ₂ (`tegap.gap.density`) adds the cumulative-mass rows ∫∂_tQ φ + M∫μ₂∂_yφ = 0 with

@@ -120,7 +120,7 @@ def build_layout(
     `accumulators_last`: one energy accumulator per term (the gap integral), placed with the wall
     scalars after all field unknowns, instead of one per element and term in its element's block.
     The analytic Newton (`tegap.gap.newton`) substitutes them rather than factoring them, so they
-    need not sit in the band, and the factored block is then one contiguous slice; IDA's banded
+    need not sit in the band, and the factored block is then one contiguous slice; the banded
     difference quotients (a mobile ρ₂) need each element's accumulators inside the band.
     Measured (10⁵ P1 elements, banding transient): the per-element accumulators were 2/5 of IDA's
     unknowns, and IDA's vector operations over them cost more than the whole Newton solve's dgbtrs."""

@@ -26,6 +26,7 @@ from sksundae.ida import IDA
 from tegap import interrupt
 from tegap.errors import RunFailure
 from tegap.gap import density
+from tegap.gap.fd_newton import BandDifferenceNewton
 from tegap.gap.initial import yield_point
 from tegap.gap.newton import BandNewton
 from tegap.gap.problem import GapProblem, no_flow_rate
@@ -125,14 +126,20 @@ class Stepper:
     """Integrates one problem over the output legs, calling `emit(t, y, yp)` at the output times."""
 
     def __init__(self, P: GapProblem, R: Residual, *, analytic_jacobian: bool = True) -> None:
-        """`analytic_jacobian=False` forces IDA's banded difference-quotient Jacobian (the only
-        choice for a mobile ρ₂; otherwise kept for comparisons)."""
+        """`analytic_jacobian=False` forces IDA's banded difference-quotient Jacobian (kept for
+        comparisons). A mobile ρ₂ has no analytic plan: tegap's own banded quotients then."""
         self.P = P
         self.R = R
         tm = P.case.time
         self.rtol = tm.rtol
         self.atol = tm.atol
-        self.newton = None if (P.mobile or not analytic_jacobian) else BandNewton(R)
+        self._atol = atol_vector(P)
+        if not analytic_jacobian:
+            self.newton = None
+        elif P.mobile:  # no analytic plan; IDA's own quotient mixes y and ẏ (`tegap.gap.fd_newton`)
+            self.newton = BandDifferenceNewton(R, bandwidth(P), self._atol)
+        else:
+            self.newton = BandNewton(R)
         self.newton_unknowns = P.layout.n if self.newton is None else self.newton.nc
         if self.newton is None:
             self.band = bandwidth(P)
@@ -141,7 +148,6 @@ class Stepper:
             self.band = self.newton.band
             linear = self.newton.ida_options()
         self.quartic = P.model.quartic_K2 is not None
-        self._atol = atol_vector(P)
         self._t_seen = -np.inf
         self._t_checkpoint: float | None = None  # the latest output time (`run`)
         self.theta = ThetaWatch(P, self.rtol, self.atol)  # θ's lowest value, the θ < 0 rule

@@ -1,0 +1,202 @@
+"""IDA's Newton linear algebra with tegap's own banded difference quotients (a mobile ρ₂).
+
+A mobile ρ₂ (`tegap.gap.density`) has no analytic Jacobian plan (`tegap.gap.jacobian`). IDA's own
+banded difference quotient does not serve it: IDA perturbs y_j by δ_j and ẏ_j by c_j δ_j *at once*,
+with δ_j ≥ 1/ewt_j = rtol|y_j| + atol_j. A residual row bilinear in y and ẏ — the density
+dissipation −∫_e μ₂(Q) ∂_y∂_tQ of each element's accumulator, the aging source s K′θ̇ — then
+carries c_j δ_j² (∂μ₂/∂Q)(∂_yφ_j) besides its derivative, and ∂μ₂/∂Q is the fourth-order
+k_ρ a_DG operator. Measured (QA 14a MED-3, P2, 40 elements, rtol 1e-5): 7.6 times the row's largest
+entry in an accumulator row. The accumulators' Newton corrections then missed IDA's convergence
+test step after step (19 P2 elements: 3 355 steps to t = 0.09, 52 residual calls per step, a
+Jacobian at nearly every step; at 40 elements max_steps at t = 2e-9).
+
+Here ∂F/∂y and ∂F/∂ẏ are two separate difference quotients. ∂F/∂y perturbs y only, by
+√u·max(|y_j|, |ẏ_j|/c_j, the largest |y| of its field) (the field's scale keeps a y_j near 0 from an
+increment lost in the residual's round-off), in kl + ku + 1 residual calls (columns kl + ku + 1
+apart share no row). F is linear in ẏ, so ∂F/∂ẏ is exact whatever the increment; its structure is
+known (`rate_pattern`: the mass rows, each unknown's own rate, and the accumulators that read their
+element's ∂_tQ or θ̇), so its columns are grouped by that pattern (Curtis–Powell–Reid, scipy's
+`group_columns`): 5–7 calls instead of kl + ku + 1 (measured on QA 14a's mobile cases). A Jacobian
+costs 1.1–1.25 times IDA's own quotient. Both parts are kept in band storage, so a new c_j is a new
+factorisation (`dgbtrf`), not a new Jacobian.
+
+They enter through IDA's Krylov interface, like the analytic Jacobian (`tegap.gap.newton`): the
+preconditioner is the LU of A = ∂F/∂y + c_j ∂F/∂ẏ (`dgbtrs`), J v its banded product (`dgbmv`), so
+GMRES converges in one iteration and the Newton matrix is this difference quotient at the current
+c_j. Rows are scaled as in `BandNewton._row_scaling` (momentum rows by 1/η) so that LAPACK's
+partial pivoting does not depend on the case's units.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.linalg.blas import dgbmv
+from scipy.linalg.lapack import dgbtrf, dgbtrs
+from scipy.optimize._numdiff import group_columns  # CPR column grouping (what least_squares uses)
+from sksundae.ida import IDAJacTimes, IDAPrecond
+
+from tegap.gap.newton import NewtonStats
+from tegap.gap.residual import Residual
+
+_SQRT_EPS = float(np.sqrt(np.finfo(float).eps))
+
+
+def rate_pattern(R: Residual) -> sp.csr_matrix:
+    """The structure of ∂F/∂ẏ (a superset): the ẏ columns of the residual's assembly (mass rows), the
+    diagonal (each accumulator's and wall scalar's own rate, the wall mass), the wall power and heat
+    rows (copies of the v(L) and prescribed-θ rows), and the accumulators bilinear in a rate — the density dissipation −∫_e μ₂ ∂_y∂_tQ and the aging source s K′θ̇ read
+    ∂_tQ and θ̇ at their element's points (`tegap.gap.residual.Residual.evaluate`)."""
+    P = R.P
+    lay, q = P.layout, P.quad
+    n = lay.n
+    mass = abs(R._bwd[:, :n]).tocsr()
+    # the wall power V·σ(L) and the wall heat fluxes read the momentum row at v(L) and the θ rows
+    # at prescribed walls before those rows are replaced (inertia, θ's mass)
+    copies = [(lay.glob["work"], R.vL), (lay.glob["work_abs"], R.vL)]
+    copies += [(lay.glob[name], i) for i, _, name in R.theta_dir]
+    dst = np.array([d for d, _ in copies])
+    sel = sp.csr_matrix((np.ones(len(copies)), (dst, [src for _, src in copies])), shape=(n, n))
+    pat = (mass + sel @ mass + sp.identity(n, format="csr")).tocsr()
+    read = [name for name in ("dissipated_density", "aging_source") if name in lay.acc]
+    if not read:
+        return pat
+    if not lay.acc_per_element:
+        raise ValueError("banded difference quotients need one accumulator per element")
+    points = abs(q.T) + (abs(q.dQ) if q.dQ is not None else 0)
+    npts = points.shape[0]
+    owner = sp.csr_matrix((np.ones(npts), (np.arange(npts) // q.nq, np.arange(npts))))
+    reads = (owner @ points).tocoo()  # element → the columns its points read
+    for name in read:
+        rows = np.asarray(lay.acc[name])[reads.row]
+        pat = pat + sp.csr_matrix((np.ones(reads.nnz), (rows, reads.col)), shape=(n, n))
+    return pat.tocsr()
+
+
+class BandDifferenceNewton:
+    """Banded difference-quotient ∂F/∂y, ∂F/∂ẏ for IDA's GMRES (see the module docstring).
+
+    `band` = (kl, ku): the residual's half-bandwidths (`tegap.gap.stepper.bandwidth`); `atol`: IDA's
+    absolute tolerances (the smallest increment, as in IDA's own quotient)."""
+
+    def __init__(self, R: Residual, band: tuple[int, int], atol: np.ndarray) -> None:
+        self.R = R
+        self._atol = np.asarray(atol, dtype=float)
+        lay = R.P.layout
+        self.n = n = lay.n
+        self.nc = n  # every unknown is in the factored system
+        self.kl, self.ku = kl, ku = int(band[0]), int(band[1])
+        self.band = (kl, ku)
+        width = kl + ku + 1
+        # the band row (ku + i − j) of every (offset, column): i = j + o, o = −ku … kl
+        offsets = np.arange(-ku, kl + 1)
+        groups_y = [np.arange(g, n, width) for g in range(min(width, n))]
+        pattern = rate_pattern(R)
+        colour = group_columns(pattern)
+        groups_p = [np.flatnonzero(colour == c) for c in range(int(colour.max()) + 1)]
+        off = pattern.tocoo()
+        if off.nnz and (np.max(off.row - off.col) > kl or np.max(off.col - off.row) > ku):
+            raise ValueError("∂F/∂ẏ reaches outside the residual's band")
+        in_pattern = np.zeros((width, n), dtype=bool)  # ẏ's pattern in band storage
+        in_pattern[ku + off.row - off.col, off.col] = True
+        self._passes = {}
+        for key, groups in (("y", groups_y), ("yp", groups_p)):
+            passes = []
+            for cols in groups:
+                rows = cols[None, :] + offsets[:, None]
+                take = (rows >= 0) & (rows < n)
+                if key == "yp":  # grouped by the pattern: a row is only its own column's
+                    take &= in_pattern[:, cols]
+                passes.append((cols, rows, take))
+            self._passes[key] = passes
+        field_ = np.asarray(lay.field)
+        self._fields = [field_ == f for f in sorted(set(field_))]
+        eta = float(R.P.model.material.eta)
+        self._row_scale = np.where(field_ == "v", 1.0 / eta, 1.0) if eta > 0 else np.ones(n)
+        self.By = np.zeros((width, n), order="F")  # D ∂F/∂y, dgbmv's band layout
+        self.Bp = np.zeros((width, n), order="F")  # D ∂F/∂ẏ
+        self._ab = np.zeros((2 * kl + ku + 1, n), order="F")
+        self._Jband = np.zeros((width, n), order="F")
+        self._Jband_cj: float | None = None
+        self.lu = self.piv = None
+        self.cj: float | None = None
+        self.stats = NewtonStats()
+
+    # ------------------------------------------------------------ the difference quotients
+    def increments(self, y: np.ndarray, yp: np.ndarray, cj: float) -> np.ndarray:
+        """δ_j = max(√u·max(|y_j|, |ẏ_j|/c_j, max |y| over y_j's field), atol_j), and √u where all
+        are 0. The atol floor is IDA's: below it the error test sees no change, and a θ = T_m² at
+        0 under 1/τ ∝ θ^{n/2}, n < 1, needs a secant over it (QA 14a cases3/093: a cold start
+        that IDA's quotient ran failed its consistent start with δ = √u·|θ̇|/c_j ~ 1e-15)."""
+        scale = np.maximum(np.abs(y), np.abs(yp) / cj)
+        for mask in self._fields:
+            if np.any(mask):
+                scale[mask] = np.maximum(scale[mask], np.max(np.abs(y[mask])))
+        scale[scale == 0.0] = 1.0
+        return np.maximum(_SQRT_EPS * scale, self._atol)
+
+    def _quotient(self, t, y, yp, r0, inc, wrt_rate: bool, out: np.ndarray) -> None:
+        """out = D ∂F/∂y (or D ∂F/∂ẏ) in band storage, one residual call per column group (a
+        group's columns share no row, so each row's change is one column's)."""
+        out[...] = 0.0
+        for cols, rows, inside in self._passes["yp" if wrt_rate else "y"]:
+            u = (yp if wrt_rate else y).copy()
+            u[cols] += inc[cols]
+            self.R.calls += 1
+            r, _ = self.R.evaluate(t, y, u) if wrt_rate else self.R.evaluate(t, u, yp)
+            diff = (r - r0) * self._row_scale
+            block = np.where(inside, diff[np.clip(rows, 0, self.n - 1)], 0.0)
+            out[:, cols] = block / inc[cols]
+
+    # --------------------------------------------------------------- IDA callbacks
+    def setup(self, t, y, yp, res, cj) -> None:
+        """Evaluate D ∂F/∂y, D ∂F/∂ẏ at (t, y, ẏ) and factor A at c_j."""
+        y = np.array(y, dtype=float)
+        yp = np.array(yp, dtype=float)
+        self.R.calls += 1
+        r0, _ = self.R.evaluate(t, y, yp)
+        inc = self.increments(y, yp, cj)
+        self._quotient(t, y, yp, r0, inc, False, self.By)
+        self._quotient(t, y, yp, r0, inc * cj, True, self.Bp)
+        self._Jband_cj = None
+        self.stats.jac_evals += 1
+        self.factor(cj)
+
+    def factor(self, cj: float) -> None:
+        """LU of D(∂F/∂y + c_j ∂F/∂ẏ) (dgbtrf)."""
+        kl = self.kl
+        self._ab[kl:] = self.By
+        self._ab[kl:] += cj * self.Bp
+        lu, piv, info = dgbtrf(self._ab, kl, self.ku, overwrite_ab=1)
+        if info < 0:
+            raise ValueError(f"dgbtrf: illegal argument {-info}")
+        # info > 0 (a zero pivot): the solve gives inf/nan and IDA reports a linear-solver failure
+        self.lu, self.piv, self.cj = lu, piv, cj
+        self.stats.factorizations += 1
+
+    def solve(self, t, y, yp, res, rv, zv, cj, delta) -> None:
+        """z = A⁻¹ r at the current c_j (re-factored if it changed since the set-up)."""
+        if cj != self.cj:
+            self.factor(cj)
+        z, info = dgbtrs(self.lu, self.kl, self.ku, rv * self._row_scale, self.piv)
+        zv[:] = z
+        self.stats.psolves += 1
+
+    def jtimes(self, t, y, yp, res, v, Jv, cj) -> None:
+        """J v = (∂F/∂y + c_j ∂F/∂ẏ) v from the stored band (dgbmv), unscaled."""
+        if cj != self._Jband_cj:
+            self._Jband[:] = self.By
+            self._Jband += cj * self.Bp
+            self._Jband_cj = cj
+        n = self.n
+        Jv[:] = dgbmv(n, n, self.kl, self.ku, 1.0, self._Jband, v) / self._row_scale
+        self.stats.jtimes += 1
+
+    def ida_options(self) -> dict:
+        """The IDA keyword arguments that install this linear algebra."""
+        return {
+            "linsolver": "gmres",
+            "krylov_dim": 5,
+            "precond": IDAPrecond(self.setup, self.solve),
+            "jactimes": IDAJacTimes(None, self.jtimes),
+        }

@@ -96,9 +96,12 @@ def _period_check(
             "periodicity not checked: the record holds fewer than two whole periods (run more "
             "periods to see that the response is periodic)"
         ]
-    G_last = _project(t, rate, stress, omega, 1.0, strain)
     before = t <= float(t[-1]) - k * T * (1.0 - 1e-9)
-    G_prev = _project(t[before], rate[before], stress[before], omega, 1.0, strain)
+    try:
+        G_last = _project(t, rate, stress, omega, 1.0, strain)
+        G_prev = _project(t[before], rate[before], stress[before], omega, 1.0, strain)
+    except AnalysisError as exc:  # the window's moduli stand; one period alone is too sparse
+        return {}, [f"periodicity not checked: one period's output times are too few ({exc})"]
     rel = abs(G_last - G_prev) / abs(G_last) if abs(G_last) > 0 else float("inf")
     check = {
         "G1_last_period": G_last.real,

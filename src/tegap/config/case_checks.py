@@ -8,6 +8,8 @@ import re
 
 from tegap.config import schema as s
 from tegap.config.solver_rules import (
+    LOCK_IN_MIN_SAMPLES,
+    moduli_window_samples,
     runs_on_ode_core,
     theta_zero_fixed_point,
     theta_zero_refusal,
@@ -344,6 +346,27 @@ def _check_theta_zero_on_ode_core(case: s.Case) -> None:
     raise theta_zero_refusal("initial.T_m", 0.0)
 
 
+def _check_moduli_samples(case: s.Case, period: float) -> None:
+    """The lock-in projection of `analysis.moduli` needs LOCK_IN_MIN_SAMPLES output times in its window
+    (QA 14a MED-1: 6 output times over 4 periods ran, then left `need at least 4 samples`)."""
+    inside, used, _, resolved = moduli_window_samples(case)
+    if inside >= LOCK_IN_MIN_SAMPLES and resolved:
+        return
+    every = period / 20.0
+    why = (
+        f"only {inside} fall there: it needs at least {LOCK_IN_MIN_SAMPLES}"
+        if inside < LOCK_IN_MIN_SAMPLES
+        else f"the {inside} there sit at the same two phases, which cannot tell cos ωt from sin ωt"
+    )
+    raise CaseError(
+        f"analysis.moduli projects the last {used:g} periods of the drive (2π/ω = {period:g}) on "
+        f"the first harmonic from the output times, but {why}",
+        path="output.times",
+        allowed=f"output times every ≤ {used * period / LOCK_IN_MIN_SAMPLES:.4g} in the last "
+        f"periods; 20 per period resolve the cycle (every: {every:.4g})",
+    )
+
+
 def _check_analysis_needs(case: s.Case) -> None:
     """Analyses that cannot work on this case are bad input, not a run with an error inside."""
     an = case.analysis
@@ -376,6 +399,8 @@ def _check_analysis_needs(case: s.Case) -> None:
                 has_value=True,
                 allowed=f"≥ {period:g} (the analysis uses the last periods of the run)",
             )
+        if an.moduli is not None:
+            _check_moduli_samples(case, period)
     if an.wave is not None and an.wave.window is not None and case.gap is not None:
         a, b = an.wave.window
         if not 0.0 <= a < b <= case.gap.L:

@@ -144,7 +144,48 @@ def case_notes(case: s.Case) -> list[str]:
     notes += _theta_space_notes(case)
     notes += _local_theta_contrast_notes(case)
     notes += _wall_theta_jump_notes(case)
+    notes += _moduli_sampling_notes(case)
     return notes
+
+
+LOCK_IN_MIN_SAMPLES = 4  # the projection on {1, cos ωt, sin ωt} needs one sample more than 3
+HARMONIC_SAMPLES_PER_PERIOD = 7  # the 3rd harmonic (I3/I1) needs more than 6 per period
+
+
+def moduli_window_samples(case: s.Case) -> tuple[int, float, float, bool]:
+    """(output times in `analysis.moduli`'s lock-in window, the whole periods it spans, output times
+    per period there, whether they resolve the first harmonic): the window `tegap.analysis.moduli`
+    takes — the last `periods` periods, at most the record, floored to whole periods (half-open:
+    (t_end − span, t_end]); resolved: {1, cos ωt, sin ωt} at those times has full rank (two samples
+    per period, at 0 and π, do not)."""
+    import numpy as np
+
+    from tegap.drive import output_times
+
+    t_end = case.time.t_end
+    period = 2.0 * math.pi / case.drive.oscillation.omega
+    t = output_times(case.output.times, t_end)
+    want = min(case.analysis.moduli.periods, (t_end - float(t[0])) / period)
+    used = float(math.floor(want + 1e-9)) if want >= 1.0 - 1e-9 else want
+    tw = t[t > t_end - used * period * (1.0 - 1e-9)]
+    phase = 2.0 * math.pi * tw / period
+    basis = np.stack([np.ones_like(tw), np.cos(phase), np.sin(phase)], axis=1)
+    resolved = tw.size >= 3 and np.linalg.matrix_rank(basis) == 3
+    return int(tw.size), used, tw.size / used, bool(resolved)
+
+
+def _moduli_sampling_notes(case: s.Case) -> list[str]:
+    if case.analysis.moduli is None or case.drive.oscillation is None:
+        return []
+    inside, used, per_period, resolved = moduli_window_samples(case)
+    if inside < LOCK_IN_MIN_SAMPLES or not resolved or per_period >= HARMONIC_SAMPLES_PER_PERIOD:
+        return []
+    return [
+        f"output.times gives {per_period:.3g} output times per period in analysis.moduli's window "
+        f"({inside} over {used:g} periods): G′ and G″ come from them, a nonlinear response's "
+        f"higher harmonics alias into them, and I3/I1 is aliased below {HARMONIC_SAMPLES_PER_PERIOD} "
+        "per period; 20 or more per period resolve the cycle"
+    ]
 
 
 def wall_theta_jumps(case: s.Case) -> list[tuple[str, float, float]]:

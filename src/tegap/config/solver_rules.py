@@ -273,7 +273,8 @@ def _theta_space_notes(case: s.Case) -> list[str]:
     if case.analysis.decay_length is not None and case.material.meso.D == 0.0:
         out.append(
             "analysis.decay_length measures the nonlocal length √(D/r_m) of θ's decay away from a "
-            "band; with material.meso.D = 0 θ is local and has none (expect 'does not decay')"
+            "band; with material.meso.D = 0 θ is local and has none: expect a null length (θ "
+            "'does not decay', or 'no interface' when no band or ρ₂ step is there to measure from)"
         )
     return out
 

@@ -2,8 +2,10 @@
 
 `time.atol` is in the units of ε (dimensionless) and θ; the velocities get it times a velocity scale
 V_ref of the drive (`velocity_scale`), never below the velocity one round-off of the elastic stress
-drives across a quasi-static gap (`velocity_roundoff`); the energy bookkeeping is left out of the test
-(`QUADRATURE_ATOL`).
+drives across a quasi-static gap (`velocity_roundoff`); the energy bookkeeping gets rtol of the gap's
+energy scales (`energy_atol`), except the per-element accumulators of a mobile ρ₂, which keep
+`time.atol` (their element's share of `energy_atol` took fewer steps on QA 14a's mobile cases but
+let the energy residual grow to 12·rtol: −2.8e-6 → −1.2e-4 at rtol 1e-5).
 """
 
 from __future__ import annotations

@@ -167,3 +167,34 @@ def test_mobile_p2_with_inertia_runs(elements):
     m = [f.scalars["mass_rho2"] for f in rec.frames]
     assert abs(m[-1] - m[0]) <= 1e-12 * m[0]
     assert abs(final.energy["residual"]) < 1e-4
+
+
+def test_a_cold_start_under_a_sublinear_power_law_starts():
+    """QA 14a cases3/093 (one sweep point): T_m = 0 with 1/τ ∝ T_m^0.5, a mobile double-well ρ₂.
+    IDA's quotient ran it; increments of √u·|θ̇|/c_j ~ 1e-15 at θ = 0 (no atol floor) failed the
+    consistent start on the singular slope."""
+    raw = {
+        "name": "rz093",
+        "material": {
+            "K": 2.656,
+            "eta": 0.2073,
+            "corotational": True,
+            "relaxation": {"law": "power", "n": 0.5, "lambda": 10.24},
+            "meso": {"r_m": 6.855, "f": 1.707},
+            "density": {
+                "mode": "mobile",
+                "M": 4.611,
+                "k_rho": 0.0584,
+                "profile": {"type": "tanh", "y0": 0.3094, "left": 1.2, "right": 0.8, "width": 0.1},
+                "K": {"law": "linear", "slope": 0.7379},
+                "w0": {"type": "double_well", "b": 0.1, "rho_a": 0.5, "rho_b": 1.5},
+            },
+        },
+        "drive": {"control": "rate", "value": 0.3433},
+        "initial": {"T_m": 0.0},
+        "time": {"rtol": 1e-7, "atol": 1e-8, "t_end": 2.088},  # IDA's first step is 1e-6·t_end
+        "output": {"times": {"count": 2}, "vtu": False},
+        "gap": {"L": 0.5863, "elements": 37, "order": 1},
+    }
+    final, out = run_problem(build_problem(case_from_dict(raw)), Recorder())
+    assert final.final["t"] == pytest.approx(2.088) and out.steps < 3000

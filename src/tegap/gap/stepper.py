@@ -30,9 +30,10 @@ from tegap.gap.fd_newton import BandDifferenceNewton
 from tegap.gap.initial import yield_point
 from tegap.gap.newton import BandNewton
 from tegap.gap.problem import GapProblem, no_flow_rate
-from tegap.gap.residual import FieldError, Residual
+from tegap.gap.residual import FieldError, Residual, point_fields
 from tegap.gap.theta_watch import ThetaWatch
 from tegap.gap.tolerances import atol_vector, velocity_scale
+from tegap.model import strain
 
 log = logging.getLogger(__name__)
 
@@ -238,6 +239,14 @@ class Stepper:
         failure.extra = self.theta.failure_extra()
         return failure
 
+    def _rotation_hint(self, y) -> str:
+        """`tegap.model.strain.rotation_note` over the quadrature points ("" without co-rotation)."""
+        P = self.P
+        if not P.model.material.corotational or y is None or not np.all(np.isfinite(y)):
+            return ""
+        f = point_fields(P, P.quad, P.scales(P.quad, np.asarray(y, dtype=float)), y)
+        return strain.rotation_note(f["gd"], f["g"])
+
     def _ic_hint(self, y: np.ndarray) -> str:
         """What to try when IDA's consistent initial values fail (line search, or a v tolerance near
         round-off: measured, a rate oscillation at atol 1e-14 and a stopped gap relaxing from an uneven
@@ -416,13 +425,15 @@ class Stepper:
                         continue
                     if not res.success:
                         kind = "too_many_steps" if res.status == IDA_TOO_MUCH_WORK else "diverged"
+                        rotation = self._rotation_hint(res.y) if kind == "too_many_steps" else ""
                         t_fail = float(res.t)
                         unset = 0.0 < abs(t_fail) < _TINY  # IDA_ILL_INPUT leaves it so (6.9e-310)
                         if unset or not t_ok <= t_fail <= t_end_leg:
                             t_fail = max(self._t_seen, t_ok)
                         raise self._fail(
                             f"IDA: {res.message}{self.theta.first_negative_text(t_fail)}"
-                            + (self.theta.cold_start_hint(y_start) if t_fail <= t0 else ""),
+                            + (self.theta.cold_start_hint(y_start) if t_fail <= t0 else "")
+                            + rotation,
                             t_fail,
                             res.y,
                             res.yp,

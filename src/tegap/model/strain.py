@@ -64,3 +64,28 @@ def critical_state(x: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     x = np.asarray(x, dtype=float)
     den = 1.0 + 4.0 * x * x
     return x / den, 2.0 * x * x / den
+
+
+ROTATION_HINT_GTAU = 10.0  # γ̇τ above which the co-rotational rotation is named as the step limit
+
+
+def rotation_note(gamma_dot: ArrayLike, g: ArrayLike) -> str:
+    """Why a co-rotational run may take many steps, or "" (γ̇τ ≤ ROTATION_HINT_GTAU everywhere).
+
+    `rates` rotate (ε, ε_d) at 2γ̇ and relax them at g = 1/τ: eigenvalues ≈ −g ± 2iγ̇. At γ̇τ ≫ 1
+    that rotation is lightly damped, the integrator's own local errors keep it ringing at the
+    tolerance, and the steps resolve it, about 0.5/(2γ̇) each whatever rtol (QA 14a MED-4, γ̇τ = 76,
+    2γ̇ = 3476 /s, uniform core: 32 070 steps to t = 5 at rtol 1e-3, 37 591 at 1e-5, 44 835 at 1e-7;
+    max_order 1–3 took more). Takes the point of largest γ̇τ."""
+    gd = np.abs(np.atleast_1d(np.asarray(gamma_dot, dtype=float)))
+    g = np.broadcast_to(np.atleast_1d(np.asarray(g, dtype=float)), gd.shape)
+    ratio = np.where(g > 0, gd / np.where(g > 0, g, 1.0), np.where(gd > 0, np.inf, 0.0))
+    i = int(np.argmax(ratio))
+    if not ratio[i] > ROTATION_HINT_GTAU:
+        return ""
+    gt = f"{ratio[i]:.3g}" if np.isfinite(ratio[i]) else "∞"
+    return (
+        f"; ε and ε_d rotate at 2γ̇ = {2 * gd[i]:.4g} /s with γ̇τ = {gt} (co-rotational, Eq. (12)): "
+        "that rotation is lightly damped and the steps resolve it, about 0.5/(2γ̇) each whatever "
+        f"rtol, so this run needs ~{4 * gd[i]:.3g} steps per unit time"
+    )

@@ -21,6 +21,7 @@ from sksundae.cvode import CVODE
 
 from tegap import interrupt
 from tegap.errors import RunFailure
+from tegap.model import strain
 from tegap.uniform.reduced import reduction
 from tegap.uniform.system import UniformSystem
 
@@ -81,6 +82,14 @@ def check_state(system: UniformSystem, t: float, y: np.ndarray, atol: float) -> 
         raise RunFailure(
             f"theta = T_m² became negative ({y[system.lay.th]:.3g})", t=t, field="theta"
         )
+
+
+def rotation_hint(system: UniformSystem, t: float, y: np.ndarray) -> str:
+    """`tegap.model.strain.rotation_note` at the canonical state `y` ("" without co-rotation)."""
+    if not system.lay.corot:
+        return ""
+    s = system.decode(t, y)
+    return strain.rotation_note(s.gamma_dot, system.mm.inv_tau(s.theta, derivative=False)[0])
 
 
 def _field_name(system: UniformSystem, i: int) -> str:
@@ -260,9 +269,10 @@ def _segment(
         stats.steps += 1
         since_output[0] += 1
         if since_output[0] > max_steps:
+            hint = rotation_hint(system, t_now, full(t_now, np.array(res.y, dtype=float)))
             raise RunFailure(
                 f"more than time.max_steps = {max_steps} steps before the next output time "
-                "(a stalling or too stiff run; raise time.max_steps or loosen rtol)",
+                "(a stalling or too stiff run; raise time.max_steps or loosen rtol)" + hint,
                 t=t_now,
                 kind="too_many_steps",
             )

@@ -34,9 +34,8 @@ import scipy.sparse as sp
 from scipy.linalg.blas import dgbmv
 from scipy.linalg.lapack import dgbtrf, dgbtrs
 from scipy.optimize._numdiff import group_columns  # CPR column grouping (what least_squares uses)
-from sksundae.ida import IDAJacTimes, IDAPrecond
 
-from tegap.gap.newton import NewtonStats
+from tegap.gap.newton import NewtonStats, exact_preconditioner_options
 from tegap.gap.residual import Residual
 
 _SQRT_EPS = float(np.sqrt(np.finfo(float).eps))
@@ -194,9 +193,4 @@ class BandDifferenceNewton:
 
     def ida_options(self) -> dict:
         """The IDA keyword arguments that install this linear algebra."""
-        return {
-            "linsolver": "gmres",
-            "krylov_dim": 5,
-            "precond": IDAPrecond(self.setup, self.solve),
-            "jactimes": IDAJacTimes(None, self.jtimes),
-        }
+        return exact_preconditioner_options(self)

@@ -377,9 +377,16 @@ class BandNewton:
 
     def ida_options(self) -> dict:
         """The IDA keyword arguments that install this linear algebra."""
-        return {
-            "linsolver": "gmres",
-            "krylov_dim": 5,
-            "precond": IDAPrecond(self.setup, self.solve),
-            "jactimes": IDAJacTimes(None, self.jtimes),
-        }
+        return exact_preconditioner_options(self)
+
+
+def exact_preconditioner_options(lin) -> dict:
+    """IDA's GMRES with `lin.setup`/`lin.solve` as its preconditioner and `lin.jtimes` as J v: with
+    an exact preconditioner it converges in one iteration (a direct solve through IDA's Krylov
+    interface, see the module docstring)."""
+    return {
+        "linsolver": "gmres",
+        "krylov_dim": 5,
+        "precond": IDAPrecond(lin.setup, lin.solve),
+        "jactimes": IDAJacTimes(None, lin.jtimes),
+    }

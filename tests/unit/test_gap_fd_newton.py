@@ -198,3 +198,20 @@ def test_a_cold_start_under_a_sublinear_power_law_starts():
     }
     final, out = run_problem(build_problem(case_from_dict(raw)), Recorder())
     assert final.final["t"] == pytest.approx(2.088) and out.steps < 3000
+
+
+def test_rate_colours_without_scipys_grouping_still_separate_rows(rng, monkeypatch):
+    """The band stand-in for scipy's private `group_columns`: no two columns of a group share a row
+    of the pattern (so the ẏ quotient stays exact), with more groups than the CPR grouping."""
+    from tegap.gap import fd_newton
+
+    P, B, _ = _setup("P2", rng)
+    pattern = fd_newton.rate_pattern(B.R)
+    cpr = fd_newton.rate_colours(pattern)
+    monkeypatch.setattr(fd_newton, "group_columns", None)
+    band = fd_newton.rate_colours(pattern)
+    for colour in (cpr, band):
+        for c in np.unique(colour):
+            rows = pattern[:, np.flatnonzero(colour == c)].tocsr()
+            assert np.all(np.diff(rows.indptr) <= 1)  # each row meets the group at most once
+    assert band.max() > cpr.max()

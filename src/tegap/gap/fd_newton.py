@@ -33,7 +33,11 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.linalg.blas import dgbmv
 from scipy.linalg.lapack import dgbtrf, dgbtrs
-from scipy.optimize._numdiff import group_columns  # CPR column grouping (what least_squares uses)
+
+try:  # CPR column grouping, what scipy's least_squares uses (private: a band grouping stands in)
+    from scipy.optimize._numdiff import group_columns
+except ImportError:  # pragma: no cover - depends on the scipy release
+    group_columns = None
 
 from tegap.gap.newton import NewtonStats, exact_preconditioner_options
 from tegap.gap.residual import Residual
@@ -72,6 +76,16 @@ def rate_pattern(R: Residual) -> sp.csr_matrix:
     return pat.tocsr()
 
 
+def rate_colours(pattern: sp.csr_matrix) -> np.ndarray:
+    """A group number per column such that columns of one group share no row of `pattern`: scipy's
+    CPR grouping, or (without it) columns the pattern's own bandwidth apart."""
+    if group_columns is not None:
+        return np.asarray(group_columns(pattern))
+    c = pattern.tocoo()
+    width = int(np.max(np.abs(c.row - c.col))) * 2 + 1 if c.nnz else 1
+    return np.arange(pattern.shape[1]) % width
+
+
 class BandDifferenceNewton:
     """Banded difference-quotient ∂F/∂y, ∂F/∂ẏ for IDA's GMRES (see the module docstring).
 
@@ -91,11 +105,11 @@ class BandDifferenceNewton:
         offsets = np.arange(-ku, kl + 1)
         groups_y = [np.arange(g, n, width) for g in range(min(width, n))]
         pattern = rate_pattern(R)
-        colour = group_columns(pattern)
-        groups_p = [np.flatnonzero(colour == c) for c in range(int(colour.max()) + 1)]
         off = pattern.tocoo()
         if off.nnz and (np.max(off.row - off.col) > kl or np.max(off.col - off.row) > ku):
             raise ValueError("∂F/∂ẏ reaches outside the residual's band")
+        colour = rate_colours(pattern)
+        groups_p = [np.flatnonzero(colour == c) for c in range(int(colour.max()) + 1)]
         in_pattern = np.zeros((width, n), dtype=bool)  # ẏ's pattern in band storage
         in_pattern[ku + off.row - off.col, off.col] = True
         self._passes = {}

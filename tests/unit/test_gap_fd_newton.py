@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from tegap.config import case_from_dict
-from tegap.gap.fd_newton import BandDifferenceNewton, rate_pattern
+from tegap.gap.fd_newton import BandDifferenceNewton, rate_pattern, state_pattern
 from tegap.gap.problem import build_problem
 from tegap.gap.residual import Residual
 from tegap.gap.solve import run_problem
@@ -138,6 +138,20 @@ def test_rate_pattern_covers_every_rate_dependence(name, rng):
 
 
 @pytest.mark.parametrize("name", sorted(VARIANTS))
+def test_state_pattern_covers_every_state_dependence(name, rng):
+    """Every nonzero of ∂F/∂y (dense central differences at a random state) is in `state_pattern`,
+    which the y quotient's column groups rely on — and those groups are fewer than the band's."""
+    P, B, (t, y, yp, r) = _setup(name, rng)
+    dense = _fd(B.R, t, y, yp, 0.0)
+    pattern = state_pattern(B.R).toarray() != 0
+    missed = (dense != 0) & ~pattern
+    assert not missed.any(), [
+        (P.layout.field[i], P.layout.field[j]) for i, j in zip(*missed.nonzero())
+    ]
+    assert len(B._passes["y"]) < B.kl + B.ku + 1
+
+
+@pytest.mark.parametrize("name", sorted(VARIANTS))
 def test_solve_inverts_the_band_and_jtimes_is_its_product(name, rng):
     P, B, (t, y, yp, r) = _setup(name, rng)
     n = P.layout.n
@@ -200,16 +214,16 @@ def test_a_cold_start_under_a_sublinear_power_law_starts():
     assert final.final["t"] == pytest.approx(2.088) and out.steps < 3000
 
 
-def test_rate_colours_without_scipys_grouping_still_separate_rows(rng, monkeypatch):
+def test_column_groups_without_scipys_grouping_still_separate_rows(rng, monkeypatch):
     """The band stand-in for scipy's private `group_columns`: no two columns of a group share a row
     of the pattern (so the ẏ quotient stays exact), with more groups than the CPR grouping."""
     from tegap.gap import fd_newton
 
     P, B, _ = _setup("P2", rng)
     pattern = fd_newton.rate_pattern(B.R)
-    cpr = fd_newton.rate_colours(pattern)
+    cpr = fd_newton.column_groups(pattern)
     monkeypatch.setattr(fd_newton, "group_columns", None)
-    band = fd_newton.rate_colours(pattern)
+    band = fd_newton.column_groups(pattern)
     for colour in (cpr, band):
         for c in np.unique(colour):
             rows = pattern[:, np.flatnonzero(colour == c)].tocsr()

@@ -11,14 +11,16 @@ test step after step (19 P2 elements: 3 355 steps to t = 0.09, 52 residual calls
 Jacobian at nearly every step; at 40 elements max_steps at t = 2e-9).
 
 Here ∂F/∂y and ∂F/∂ẏ are two separate difference quotients. ∂F/∂y perturbs y only, by
-√u·max(|y_j|, |ẏ_j|/c_j, the largest |y| of its field) (the field's scale keeps a y_j near 0 from an
-increment lost in the residual's round-off), in kl + ku + 1 residual calls (columns kl + ku + 1
-apart share no row). F is linear in ẏ, so ∂F/∂ẏ is exact whatever the increment; its structure is
-known (`rate_pattern`: the mass rows, each unknown's own rate, and the accumulators that read their
-element's ∂_tQ or θ̇), so its columns are grouped by that pattern (Curtis–Powell–Reid, scipy's
-`group_columns`): 5–7 calls instead of kl + ku + 1 (measured on QA 14a's mobile cases). A Jacobian
-costs 1.1–1.25 times IDA's own quotient. Both parts are kept in band storage, so a new c_j is a new
-factorisation (`dgbtrf`), not a new Jacobian.
+max(√u·max(|y_j|, |ẏ_j|/c_j, the largest |y| of its field), atol_j) (the field's scale keeps a y_j
+near 0 from an increment lost in the residual's round-off). F is linear in ẏ, so ∂F/∂ẏ is exact
+whatever the increment. Both structures are known from the residual's operators (`state_pattern`,
+`rate_pattern`; tests check them against dense differences), so the columns are grouped by them
+(Curtis–Powell–Reid, scipy's `group_columns`): columns of one group share no row. Measured on the
+test variants: ∂F/∂y in 15–27 calls where the band needs kl + ku + 1 = 29–49, ∂F/∂ẏ in 7–10; a
+Jacobian then costs 0.8 of IDA's own quotient (24 calls against 29 at P1, 40 elements), and QA 14a's
+mobile cases that IDA ran take the same time (0.91 s against 0.96 s, 0.54 against 0.55; 694 steps
+of the sheared density band in 0.36 s against 0.31 s in 674). Both parts are kept in band storage,
+so a new c_j is a new factorisation (`dgbtrf`), not a new Jacobian.
 
 They enter through IDA's Krylov interface, like the analytic Jacobian (`tegap.gap.newton`): the
 preconditioner is the LU of A = ∂F/∂y + c_j ∂F/∂ẏ (`dgbtrs`), J v its banded product (`dgbmv`), so
@@ -76,7 +78,73 @@ def rate_pattern(R: Residual) -> sp.csr_matrix:
     return pat.tocsr()
 
 
-def rate_colours(pattern: sp.csr_matrix) -> np.ndarray:
+def _point_dependence(ps) -> sp.csr_matrix:
+    """Points × unknowns: every unknown a point's values read (the pointwise physics at a point uses
+    all its fields, and K(ρ₂), λ(ρ₂) through ρ₂ = ∂_yQ)."""
+    mats = [ps.V, ps.dV, ps.T, ps.dT, ps.E, ps.Ed, ps.dQ]
+    return sum(abs(m) for m in mats if m is not None).tocsr()
+
+
+def state_pattern(R: Residual) -> sp.csr_matrix:
+    """The structure of ∂F/∂y (a superset), from the residual's operators
+    (`tegap.gap.residual.Residual.evaluate`, `tegap.gap.density.residual_rows`):
+
+    * field rows: the stacked assembly `_bwd` of [ẏ, y, σ^e, ε-rates, (ε_d-rates,) θ-reaction],
+      each point term reading every unknown of its point;
+    * Q rows: M·B μ₂, μ₂ = Pq(s K₁′ + w₀′) + k_ρ MA G y;
+    * Dirichlet rows (v walls under rate control, prescribed θ, Q(0), Q(L)): their own unknown;
+    * an element's accumulators: its points (main and nodal), its strain-diffusion neighbours and the
+      μ₂ its density dissipation reads; the wall power and heat: the v(L) and θ rows they copy."""
+    P = R.P
+    lay, q, qn = P.layout, P.quad, P.nodal
+    n = lay.n
+    main = _point_dependence(q)
+    nodal = main if qn is q else _point_dependence(qn)
+    blocks = [sp.csr_matrix((n, n)), sp.identity(n, format="csr"), main, main]
+    if R.corot:
+        blocks.append(main)
+    blocks.append(nodal)
+    core = (abs(R._bwd) @ sp.vstack(blocks)).tocsr()
+    ident = sp.identity(n, format="csr")
+    rows = core
+    if P.mobile:
+        D = P.dens
+        mu = abs(D.Pq) @ main
+        if D.k_rho > 0:
+            mu = mu + abs(D.MA) @ abs(D.G)
+        rows = rows + abs(D.B) @ mu
+    else:
+        mu = None
+    keep = np.ones(n)
+    dirichlet = [R.v0] + ([R.vL] if P.control == "rate" else []) + [i for i, _, _ in R.theta_dir]
+    dirichlet += list(R.q_dir)
+    keep[dirichlet] = 0.0
+    rows = sp.diags(keep) @ rows
+    # accumulators: everything their element's points read
+    if lay.acc:
+        if not lay.acc_per_element:
+            raise ValueError("banded difference quotients need one accumulator per element")
+        reach = main
+        if R.D_e > 0:
+            reach = reach + abs(R.sd_Ez) + (abs(R.sd_Edz) if R.sd_Edz is not None else 0)
+        if mu is not None:
+            reach = reach + abs(D.Eq) @ mu
+        npt = reach.shape[0]
+        own = sp.csr_matrix((np.ones(npt), (np.arange(npt) // q.nq, np.arange(npt))))
+        nn = nodal.shape[0]
+        own_n = sp.csr_matrix((np.ones(nn), (np.arange(nn) // qn.nq, np.arange(nn))))
+        per_element = (own @ reach + own_n @ nodal).tocoo()
+        for idx in lay.acc.values():
+            r = np.asarray(idx)[per_element.row]
+            rows = rows + sp.csr_matrix((np.ones(len(r)), (r, per_element.col)), shape=(n, n))
+    copies = [(lay.glob["work"], R.vL), (lay.glob["work_abs"], R.vL)]
+    copies += [(lay.glob[name], i) for i, _, name in R.theta_dir]
+    dst = np.array([d for d, _ in copies])
+    sel = sp.csr_matrix((np.ones(len(copies)), (dst, [s for _, s in copies])), shape=(n, n))
+    return (rows + sel @ core + ident).tocsr()
+
+
+def column_groups(pattern: sp.csr_matrix) -> np.ndarray:
     """A group number per column such that columns of one group share no row of `pattern`: scipy's
     CPR grouping, or (without it) columns the pattern's own bandwidth apart."""
     if group_columns is not None:
@@ -103,24 +171,19 @@ class BandDifferenceNewton:
         width = kl + ku + 1
         # the band row (ku + i − j) of every (offset, column): i = j + o, o = −ku … kl
         offsets = np.arange(-ku, kl + 1)
-        groups_y = [np.arange(g, n, width) for g in range(min(width, n))]
-        pattern = rate_pattern(R)
-        off = pattern.tocoo()
-        if off.nnz and (np.max(off.row - off.col) > kl or np.max(off.col - off.row) > ku):
-            raise ValueError("∂F/∂ẏ reaches outside the residual's band")
-        colour = rate_colours(pattern)
-        groups_p = [np.flatnonzero(colour == c) for c in range(int(colour.max()) + 1)]
-        in_pattern = np.zeros((width, n), dtype=bool)  # ẏ's pattern in band storage
-        in_pattern[ku + off.row - off.col, off.col] = True
         self._passes = {}
-        for key, groups in (("y", groups_y), ("yp", groups_p)):
+        for key, pattern in (("y", state_pattern(R)), ("yp", rate_pattern(R))):
+            off = pattern.tocoo()
+            if off.nnz and (np.max(off.row - off.col) > kl or np.max(off.col - off.row) > ku):
+                raise ValueError(f"∂F/∂{key} reaches outside the residual's band {band}")
+            in_pattern = np.zeros((width, n), dtype=bool)  # the pattern in band storage
+            in_pattern[ku + off.row - off.col, off.col] = True
+            colour = column_groups(pattern)
             passes = []
-            for cols in groups:
+            for c in range(int(colour.max()) + 1):  # a row is only its own column's in a group
+                cols = np.flatnonzero(colour == c)
                 rows = cols[None, :] + offsets[:, None]
-                take = (rows >= 0) & (rows < n)
-                if key == "yp":  # grouped by the pattern: a row is only its own column's
-                    take &= in_pattern[:, cols]
-                passes.append((cols, rows, take))
+                passes.append((cols, rows, in_pattern[:, cols]))
             self._passes[key] = passes
         field_ = np.asarray(lay.field)
         self._fields = [field_ == f for f in sorted(set(field_))]

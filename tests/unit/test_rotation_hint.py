@@ -48,6 +48,7 @@ def test_running_out_of_steps_on_the_rotation_names_it(solver, tmp_path):
     msg = str(exc.value)
     assert "ε and ε_d rotate at 2γ̇" in msg and "whatever rtol" in msg, msg
     assert exc.value.kind == "too_many_steps"
+    assert "loosen rtol" not in msg  # it would not help
 
 
 def test_small_strain_runs_do_not_blame_a_rotation(tmp_path):
@@ -55,4 +56,4 @@ def test_small_strain_runs_do_not_blame_a_rotation(tmp_path):
     raw["time"]["max_steps"] = 20  # runs out of steps in the start-up, with no rotation in Eq. (3a)
     with pytest.raises(RunFailure) as exc:
         run_case(case_from_dict(raw), tmp_path / "out")
-    assert "rotate" not in str(exc.value)
+    assert "rotate" not in str(exc.value) and "loosen rtol" in str(exc.value)

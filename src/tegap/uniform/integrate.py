@@ -270,9 +270,10 @@ def _segment(
         since_output[0] += 1
         if since_output[0] > max_steps:
             hint = rotation_hint(system, t_now, full(t_now, np.array(res.y, dtype=float)))
+            advice = "raise time.max_steps" + ("" if hint else " or loosen rtol")
             raise RunFailure(
                 f"more than time.max_steps = {max_steps} steps before the next output time "
-                "(a stalling or too stiff run; raise time.max_steps or loosen rtol)" + hint,
+                f"(a stalling or too stiff run; {advice})" + hint,
                 t=t_now,
                 kind="too_many_steps",
             )

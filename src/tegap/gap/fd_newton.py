@@ -47,34 +47,51 @@ from tegap.gap.residual import Residual
 _SQRT_EPS = float(np.sqrt(np.finfo(float).eps))
 
 
+def _wall_copies(R: Residual) -> sp.csr_matrix:
+    """Rows × rows: the wall power V·σ(L) and the wall heat fluxes read the momentum row at v(L) and
+    the θ rows at prescribed walls before those rows are replaced (`Residual.evaluate`)."""
+    lay, n = R.P.layout, R.P.layout.n
+    copies = [(lay.glob["work"], R.vL), (lay.glob["work_abs"], R.vL)]
+    copies += [(lay.glob[name], i) for i, _, name in R.theta_dir]
+    dst = [d for d, _ in copies]
+    src = [s for _, s in copies]
+    return sp.csr_matrix((np.ones(len(copies)), (dst, src)), shape=(n, n))
+
+
+def _element_rows(R: Residual, names, per_element: sp.spmatrix) -> sp.csr_matrix:
+    """Rows of the per-element accumulators `names`, each with the columns its element has in
+    `per_element` (elements × unknowns)."""
+    lay, n = R.P.layout, R.P.layout.n
+    if not lay.acc_per_element:
+        raise ValueError("banded difference quotients need one accumulator per element")
+    c = per_element.tocoo()
+    out = sp.csr_matrix((n, n))
+    for name in names:
+        rows = np.asarray(lay.acc[name])[c.row]
+        out = out + sp.csr_matrix((np.ones(c.nnz), (rows, c.col)), shape=(n, n))
+    return out
+
+
+def _owner(ps) -> sp.csr_matrix:
+    """Elements × points of a point set (point p lies in element p // nq)."""
+    npt = ps.ne * ps.nq
+    return sp.csr_matrix((np.ones(npt), (np.arange(npt) // ps.nq, np.arange(npt))))
+
+
 def rate_pattern(R: Residual) -> sp.csr_matrix:
     """The structure of ∂F/∂ẏ (a superset): the ẏ columns of the residual's assembly (mass rows), the
     diagonal (each accumulator's and wall scalar's own rate, the wall mass), the wall power and heat
-    rows (copies of the v(L) and prescribed-θ rows), and the accumulators bilinear in a rate — the density dissipation −∫_e μ₂ ∂_y∂_tQ and the aging source s K′θ̇ read
-    ∂_tQ and θ̇ at their element's points (`tegap.gap.residual.Residual.evaluate`)."""
+    rows (`_wall_copies`), and the accumulators bilinear in a rate — the density dissipation
+    −∫_e μ₂ ∂_y∂_tQ and the aging source s K′θ̇ read ∂_tQ and θ̇ at their element's points
+    (`tegap.gap.residual.Residual.evaluate`)."""
     P = R.P
     lay, q = P.layout, P.quad
-    n = lay.n
-    mass = abs(R._bwd[:, :n]).tocsr()
-    # the wall power V·σ(L) and the wall heat fluxes read the momentum row at v(L) and the θ rows
-    # at prescribed walls before those rows are replaced (inertia, θ's mass)
-    copies = [(lay.glob["work"], R.vL), (lay.glob["work_abs"], R.vL)]
-    copies += [(lay.glob[name], i) for i, _, name in R.theta_dir]
-    dst = np.array([d for d, _ in copies])
-    sel = sp.csr_matrix((np.ones(len(copies)), (dst, [src for _, src in copies])), shape=(n, n))
-    pat = (mass + sel @ mass + sp.identity(n, format="csr")).tocsr()
+    mass = abs(R._bwd[:, : lay.n]).tocsr()
+    pat = mass + _wall_copies(R) @ mass + sp.identity(lay.n, format="csr")
     read = [name for name in ("dissipated_density", "aging_source") if name in lay.acc]
-    if not read:
-        return pat
-    if not lay.acc_per_element:
-        raise ValueError("banded difference quotients need one accumulator per element")
-    points = abs(q.T) + (abs(q.dQ) if q.dQ is not None else 0)
-    npts = points.shape[0]
-    owner = sp.csr_matrix((np.ones(npts), (np.arange(npts) // q.nq, np.arange(npts))))
-    reads = (owner @ points).tocoo()  # element → the columns its points read
-    for name in read:
-        rows = np.asarray(lay.acc[name])[reads.row]
-        pat = pat + sp.csr_matrix((np.ones(reads.nnz), (rows, reads.col)), shape=(n, n))
+    if read:
+        points = abs(q.T) + (abs(q.dQ) if q.dQ is not None else 0)
+        pat = pat + _element_rows(R, read, _owner(q) @ points)
     return pat.tocsr()
 
 
@@ -120,28 +137,14 @@ def state_pattern(R: Residual) -> sp.csr_matrix:
     dirichlet += list(R.q_dir)
     keep[dirichlet] = 0.0
     rows = sp.diags(keep) @ rows
-    # accumulators: everything their element's points read
-    if lay.acc:
-        if not lay.acc_per_element:
-            raise ValueError("banded difference quotients need one accumulator per element")
+    if lay.acc:  # accumulators: everything their element's points read
         reach = main
         if R.D_e > 0:
             reach = reach + abs(R.sd_Ez) + (abs(R.sd_Edz) if R.sd_Edz is not None else 0)
         if mu is not None:
             reach = reach + abs(D.Eq) @ mu
-        npt = reach.shape[0]
-        own = sp.csr_matrix((np.ones(npt), (np.arange(npt) // q.nq, np.arange(npt))))
-        nn = nodal.shape[0]
-        own_n = sp.csr_matrix((np.ones(nn), (np.arange(nn) // qn.nq, np.arange(nn))))
-        per_element = (own @ reach + own_n @ nodal).tocoo()
-        for idx in lay.acc.values():
-            r = np.asarray(idx)[per_element.row]
-            rows = rows + sp.csr_matrix((np.ones(len(r)), (r, per_element.col)), shape=(n, n))
-    copies = [(lay.glob["work"], R.vL), (lay.glob["work_abs"], R.vL)]
-    copies += [(lay.glob[name], i) for i, _, name in R.theta_dir]
-    dst = np.array([d for d, _ in copies])
-    sel = sp.csr_matrix((np.ones(len(copies)), (dst, [s for _, s in copies])), shape=(n, n))
-    return (rows + sel @ core + ident).tocsr()
+        rows = rows + _element_rows(R, lay.acc, _owner(q) @ reach + _owner(qn) @ nodal)
+    return (rows + _wall_copies(R) @ core + ident).tocsr()
 
 
 def column_groups(pattern: sp.csr_matrix) -> np.ndarray:

@@ -41,6 +41,7 @@ accumulator), exactly for the semi-discrete system. A stationary state has ∫μ
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -53,14 +54,54 @@ from tegap.gap.spaces import _eval_matrix
 
 
 # ------------------------------------------------------------------------------------------ laws
-def scale_and_slope(law, rho2: np.ndarray, base: float) -> tuple[np.ndarray, np.ndarray]:
-    """p(ρ₂)/p and its ρ₂-derivative for a `DensityLaw` (see `tegap.model.material.density_scale`)."""
+@functools.lru_cache(maxsize=32)
+def _smooth_table(table: tuple, base: float):
+    """(PCHIP of the table's values / base, its derivative, end values, end slopes)."""
+    from scipy.interpolate import PchipInterpolator
+
+    xs = np.array([a for a, _ in table], dtype=float)
+    ys = np.array([b for _, b in table], dtype=float) / base
+    f = PchipInterpolator(xs, ys, extrapolate=False)
+    df = f.derivative()
+    ends = (float(xs[0]), float(xs[-1]))
+    return f, df, ends, (float(ys[0]), float(ys[-1])), (float(df(xs[0])), float(df(xs[-1])))
+
+
+def smooth_table_scale(
+    table: tuple, rho2: np.ndarray, base: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """A tabulated K(ρ₂)/K as a C¹ function of a *mobile* ρ₂, and its derivative: the monotone cubic
+    (PCHIP) through the table's points, extended linearly with its end slopes.
+
+    μ₂ reads s·∂K₁/∂ρ₂ (module docstring), so a piecewise-linear table — the frozen density's
+    reading, `tegap.model.material.density_scale` — makes μ₂ jump at every knot (and at the ends,
+    where np.interp turns flat). A ρ₂ that reaches a knot is then held there (the flux reverses
+    across it) and IDA crawls: QA 15, 7 of 70 random mobile cases, all with a knot inside the ρ₂
+    range, ran into the 60 s limit on both the old and the new Newton; with a kink-free table every
+    one ran in 1–3 s. PCHIP keeps the table's values at its points and its monotonicity between
+    them; a two-point table stays the straight line through its points."""
+    f, df, (x0, x1), (y0, y1), (s0, s1) = _smooth_table(table, float(base))
+    r = np.clip(rho2, x0, x1)
+    value = np.where(
+        rho2 < x0, y0 + s0 * (rho2 - x0), np.where(rho2 > x1, y1 + s1 * (rho2 - x1), f(r))
+    )
+    slope = np.where(rho2 < x0, s0, np.where(rho2 > x1, s1, df(r)))
+    return value, slope
+
+
+def scale_and_slope(
+    law, rho2: np.ndarray, base: float, smooth_table: bool = False
+) -> tuple[np.ndarray, np.ndarray]:
+    """p(ρ₂)/p and its ρ₂-derivative for a `DensityLaw` (see `tegap.model.material.density_scale`);
+    `smooth_table`: a table as `smooth_table_scale` (K of a mobile ρ₂), else piecewise linear."""
     rho2 = np.asarray(rho2, dtype=float)
     if law.law == "linear":
         return 1.0 + law.slope * (rho2 - 1.0), np.full(rho2.shape, float(law.slope))
     if law.law == "exponential":
         v = np.exp(law.slope * (rho2 - 1.0))
         return v, law.slope * v
+    if smooth_table:
+        return smooth_table_scale(tuple(law.table), rho2, base)
     xs = np.array([a for a, _ in law.table], dtype=float)
     ys = np.array([b for _, b in law.table], dtype=float) / base
     slopes = np.diff(ys) / np.diff(xs)
@@ -192,7 +233,7 @@ def point_scales(P, ps, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarr
     """(ρ₂, K(ρ₂)/K, λ(ρ₂)/λ) at the points of `ps` from the current Q."""
     D = P.dens
     rho2 = ps.dQ @ y
-    K, _ = scale_and_slope(D.K_law, rho2, P.model.K)
+    K, _ = scale_and_slope(D.K_law, rho2, P.model.K, smooth_table=True)
     lam, _ = scale_and_slope(D.lam_law, rho2, D.lam_base)
     return rho2, K, lam
 
@@ -202,7 +243,7 @@ def chemical_potential(P, y: np.ndarray, fields: dict) -> tuple[np.ndarray, np.n
     D = P.dens
     q = P.quad
     rho2 = q.dQ @ y
-    _, dKs = scale_and_slope(D.K_law, rho2, P.model.K)
+    _, dKs = scale_and_slope(D.K_law, rho2, P.model.K, smooth_table=True)
     dK1, _ = P.model.modulus(fields["th"], dKs)  # ∂K₁/∂ρ₂ (K₁ is linear in its density scale)
     s = fields["e"] ** 2 + fields["ed"] ** 2
     _, dw0 = w0(D.w0, rho2)

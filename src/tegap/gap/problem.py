@@ -120,12 +120,17 @@ class GapProblem:
 
 
 def _scales(material, y: np.ndarray) -> Scales:
+    """The scales of the initial (or frozen) ρ₂ profile at `y`; a mobile ρ₂ reads a K table as
+    `tegap.gap.density.smooth_table_scale` does."""
     dens = material.density
     if dens is None:
         one = np.ones_like(y)
         return Scales(one, one, one)
     rho2 = profiles.evaluate(dens.profile, y)
-    K = density_scale(dens.K, rho2, material.K)
+    if dens.mode == "mobile":
+        K = density.scale_and_slope(dens.K, rho2, material.K, smooth_table=True)[0]
+    else:
+        K = density_scale(dens.K, rho2, material.K)
     lam = density_scale(dens.lambda1, rho2, relaxation.prefactor(material.relaxation))
     return Scales(rho2, np.asarray(K, float), np.asarray(lam, float))
 

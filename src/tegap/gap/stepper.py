@@ -247,6 +247,22 @@ class Stepper:
         f = point_fields(P, P.quad, P.scales(P.quad, np.asarray(y, dtype=float)), y)
         return strain.rotation_note(f["gd"], f["g"])
 
+    def _density_hint(self, y) -> str:
+        """A mobile ρ₂ = ∂_yQ below 0 at the failing state ("" otherwise): QA 14a cases3/040, a
+        uniform ρ₂ = 1.08 under a rate ramp demixed within 0.014 s to ρ₂ = −0.63 at γ̇ = 1160, and
+        IDA said only that its convergence tests failed, naming T_m."""
+        P = self.P
+        if not P.mobile or y is None or not np.all(np.isfinite(y)):
+            return ""
+        rho2 = P.quad.dQ @ np.asarray(y, dtype=float)
+        i = int(np.argmin(rho2))
+        if not rho2[i] < 0.0:
+            return ""
+        return (
+            f"; the structure density ρ₂ = ∂_yQ is {rho2[i]:.3g} at y = {P.quad.y[i]:.4g} (< 0, "
+            "outside the model): the mobile ρ₂ demixed faster than the steps could follow"
+        )
+
     def _ic_hint(self, y: np.ndarray) -> str:
         """What to try when IDA's consistent initial values fail (line search, or a v tolerance near
         round-off: measured, a rate oscillation at atol 1e-14 and a stopped gap relaxing from an uneven
@@ -426,6 +442,7 @@ class Stepper:
                     if not res.success:
                         kind = "too_many_steps" if res.status == IDA_TOO_MUCH_WORK else "diverged"
                         rotation = self._rotation_hint(res.y) if kind == "too_many_steps" else ""
+                        rotation += self._density_hint(res.y)
                         t_fail = float(res.t)
                         unset = 0.0 < abs(t_fail) < _TINY  # IDA_ILL_INPUT leaves it so (6.9e-310)
                         if unset or not t_ok <= t_fail <= t_end_leg:

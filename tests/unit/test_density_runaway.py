@@ -53,5 +53,5 @@ def test_a_runaway_demixing_names_the_negative_density():
     with pytest.raises(RunFailure) as exc:
         run_problem(build_problem(case_from_dict(raw)), Recorder())
     msg = str(exc.value)
-    assert "structure density ρ₂ = ∂_yQ is -" in msg and "outside the model" in msg, msg
+    assert "structure density ρ₂ = ∂_yQ went below 0 (outside the model)" in msg, msg
     assert 1.4 < exc.value.t < 1.45

@@ -300,11 +300,12 @@ def _eps_d_notes(case: s.Case) -> list[str]:
 
 def _mobile_density_notes(case: s.Case) -> list[str]:
     """A linear law p(ρ₂) = p·(1 + slope·(ρ₂ − 1)) is checked > 0 over the initial profile's levels
-    (`checks._check_density_range`); a mobile ρ₂ moves (Onsager diffusion, MODEL.md §2.6), and where its
-    factor's zero ρ₂* = 1 − 1/slope lies at ρ₂ > 0 outside those levels, a run that takes ρ₂ there
-    has K ≤ 0 or λ ≤ 0 (λ tables are clamped and exponentials positive: no zero). A K table is read
-    as a C¹ cubic for a mobile ρ₂ (`tegap.gap.density.smooth_table_scale`): said, with its linear
-    extension beyond the table."""
+        (`checks._check_density_range`); a mobile ρ₂ moves (Onsager diffusion, MODEL.md §2.6), and where its
+        factor's zero ρ₂* = 1 − 1/slope lies at ρ₂ > 0 outside those levels, a run that takes ρ₂ there
+        has K ≤ 0 or λ ≤ 0 (λ tables are clamped and exponentials positive: no zero), and stops there (a root,
+    `tegap.gap.density.law_zeros`). A K table is read
+        as a C¹ cubic for a mobile ρ₂ (`tegap.gap.density.smooth_table_scale`): said, with its linear
+        extension beyond the table."""
     d = case.material.density
     if d is None or d.mode != "mobile":
         return []
@@ -320,8 +321,8 @@ def _mobile_density_notes(case: s.Case) -> list[str]:
             out.append(
                 f"material.density.{name}: the factor 1 + slope·(ρ₂ − 1) (slope {law.slope:g}) is 0 "
                 f"at ρ₂ = {zero:.4g}, {side} the initial levels [{lo:g}, {hi:g}] but within a mobile "
-                f"ρ₂'s reach: beyond it {name}(ρ₂) ≤ 0, outside the model (K, λ > 0 is checked on the initial "
-                "profile only)"
+                f"ρ₂'s reach: beyond it {name}(ρ₂) ≤ 0, outside the model, and a run that takes ρ₂ "
+                "there stops at it (exit 3)"
             )
     if d.K.law == "table":
         xs = [a for a, _ in d.K.table]
@@ -329,7 +330,8 @@ def _mobile_density_notes(case: s.Case) -> list[str]:
             "material.density.K: a mobile ρ₂ reads the table as the monotone C¹ cubic through its "
             f"points (PCHIP), extended linearly with its end slopes below {min(xs):g} and above "
             f"{max(xs):g}; μ₂ takes K′(ρ₂), which the piecewise-linear reading of a frozen ρ₂ makes "
-            "jump at every knot (a ρ₂ that reaches one is held there and the run crawls, QA 15)"
+            "jump at every knot (a ρ₂ that reaches one is held there and the run crawls, QA 15); a run "
+            "whose ρ₂ takes the extension to 0 stops there (exit 3)"
         )
     return out
 

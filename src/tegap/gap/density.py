@@ -238,6 +238,55 @@ def point_scales(P, ps, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarr
     return rho2, K, lam
 
 
+@dataclass(frozen=True)
+class LawZero:
+    """Where a density law's factor p(ρ₂)/p reaches 0: at ρ₂ = `rho2` (dimensionless), the factor
+    ≤ 0 on the `side` ("below" or "above") of it; `how` says which reading gives the zero."""
+
+    law: str  # "K" or "lambda1"
+    rho2: float
+    side: str
+    how: str
+
+
+def law_zeros(D) -> tuple[LawZero, ...]:
+    """The zeros of K(ρ₂)/K and λ(ρ₂)/λ a mobile ρ₂ can reach (`DensityData` D).
+
+    Both factors must stay > 0: K ≤ 0 makes the elastic energy and the elastic dissipation
+    (2K/τ)(ε² + ε_d²) of MODEL.md §2.7 negative, λ ≤ 0 the relaxation rate. The case check tests
+    them on the initial profile's levels only, and a mobile ρ₂ moves. A linear law is 0 at
+    ρ₂* = 1 − 1/slope; a K table (read as `smooth_table_scale`: monotone between its positive
+    values) only on its linear extension, at x₀ − K₀/s₀ (s₀ > 0) or x₁ − K₁/s₁ (s₁ < 0); an
+    exponential never, nor a λ table (np.interp is flat beyond its ends)."""
+    out = []
+    for name, law in (("K", D.K_law), ("lambda1", D.lam_law)):
+        if law.law == "linear" and law.slope != 0.0:
+            side = "below" if law.slope > 0.0 else "above"
+            out.append(LawZero(name, 1.0 - 1.0 / law.slope, side, "its linear law's zero"))
+        elif law.law == "table" and name == "K":
+            _, _, (x0, x1), (y0, y1), (s0, s1) = _smooth_table(tuple(law.table), 1.0)
+            how = "the zero of its table's linear extension,"
+            if s0 > 0.0:
+                out.append(LawZero(name, x0 - y0 / s0, "below", how))
+            if s1 < 0.0:
+                out.append(LawZero(name, x1 - y1 / s1, "above", how))
+    return tuple(out)
+
+
+def law_margin(P, zeros: tuple[LawZero, ...], y: np.ndarray) -> tuple[float, LawZero, float, float]:
+    """How far the current ρ₂ = ∂_yQ (at the main quadrature points) is from the nearest of `zeros`
+    (> 0 inside the model), that zero, and the point's y and ρ₂."""
+    rho2 = P.quad.dQ @ y
+    lo, hi = int(np.argmin(rho2)), int(np.argmax(rho2))
+    best = None
+    for z in zeros:
+        i = lo if z.side == "below" else hi
+        gap = rho2[i] - z.rho2 if z.side == "below" else z.rho2 - rho2[i]
+        if best is None or gap < best[0]:
+            best = (float(gap), z, float(P.quad.y[i]), float(rho2[i]))
+    return best
+
+
 def chemical_potential(P, y: np.ndarray, fields: dict) -> tuple[np.ndarray, np.ndarray]:
     """(μ₂ DG coefficients, ρ₂ DG coefficients). `fields`: `point_fields` at the main quadrature."""
     D = P.dens

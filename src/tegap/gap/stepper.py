@@ -154,8 +154,11 @@ class Stepper:
         self.theta = ThetaWatch(P, self.rtol, self.atol)  # θ's lowest value, the θ < 0 rule
         self.steps = 0
         ev = self._events
-        ev.terminal = [False, False, True]
-        ev.direction = [0, 0, -1]
+        # roots: the band edge at each wall, static yield, and (a mobile ρ₂) a density law's zero
+        self._law_zeros = density.law_zeros(P.dens) if P.mobile else ()
+        n_events = 4 if self._law_zeros else 3
+        ev.terminal = [False, False, True, True][:n_events]
+        ev.direction = [0, 0, -1, -1][:n_events]
         self.ida = IDA(
             R,
             rtol=tm.rtol,
@@ -171,7 +174,7 @@ class Stepper:
             # the S1 band at 50, 60, 200 elements: 27 s vs 4.3 s), so the gap default is 3.
             max_order=tm.max_order or 3,
             eventsfn=ev,
-            num_events=3,
+            num_events=n_events,
         )
 
     # root functions: a plain function (scikit-sundae sets attributes on it)
@@ -198,6 +201,8 @@ class Stepper:
                 out[2] = self._yield_point(y)[0]
             else:
                 out[2] = 1.0
+            if self._law_zeros:  # K(ρ₂) or λ(ρ₂) reaching 0 (`tegap.gap.density.law_zeros`)
+                out[3] = density.law_margin(P, self._law_zeros, y)[0]
             # never exactly 0: near its root a band-edge function is round-off noise (±1e-13 of 12
             # on QA 10a's creep), and a 0.0 both at a root and a hair after it is IDA's "root found
             # at and very near t" (IDA_ILL_INPUT, the run failed); 0 counts as positive instead
@@ -262,6 +267,34 @@ class Stepper:
             f"; the structure density ρ₂ = ∂_yQ is {rho2[i]:.3g} at y = {P.quad.y[i]:.4g} (< 0, "
             "outside the model): the mobile ρ₂ demixed faster than the steps could follow"
         )
+
+    def _law_failure(self, t: float, y: np.ndarray) -> RunFailure:
+        """A mobile ρ₂ took K(ρ₂) or λ(ρ₂) to 0 (kind `outside_model`). Measured: the S1 density band
+        with K slope 1.8 (zero at ρ₂* = 0.444) and a well at ρ₂ = 0.2 demixed to ρ₂ = 0.14, and
+        without this root ran on to t_end as "ok" with E_el < 0, the elastic dissipation −56 and a
+        negative wall stress at a positive wall velocity."""
+        _, z, y_at, rho2 = density.law_margin(self.P, self._law_zeros, y)
+        name, beyond = {
+            "K": ("the modulus K(ρ₂)", "the elastic energy and its dissipation are negative"),
+            "lambda1": ("the relaxation prefactor λ(ρ₂)", "the relaxation rate 1/τ is negative"),
+        }[z.law]
+        if z.rho2 < 0.0:  # ρ₂ = ∂_yQ < 0 came first (QA 14a cases3/040's runaway demixing)
+            reason = (
+                "the structure density ρ₂ = ∂_yQ went below 0 (outside the model), on to "
+                f"ρ₂ = {rho2:.4g}, where {name} reached 0 ({z.how} ρ₂* = {z.rho2:.4g}): the mobile "
+                "ρ₂ demixed faster than its diffusion could hold it"
+            )
+        else:
+            reason = (
+                f"{name} reached 0 (outside the model: beyond it {beyond}) where the mobile "
+                f"structure density ρ₂ = {rho2:.4g} reached {z.how} ρ₂* = {z.rho2:.4g}; "
+                f"material.density.{z.law} must stay > 0 over the ρ₂ the run reaches (an "
+                "exponential law, or a w0 whose wells lie where the law is positive)"
+            )
+        failure = RunFailure(reason, t=t, y=y_at, field="rho2", kind="outside_model")
+        failure.stats = self.stats_so_far()
+        failure.extra = self.theta.failure_extra()
+        return failure
 
     def _ic_hint(self, y: np.ndarray) -> str:
         """What to try when IDA's consistent initial values fail (line search, or a v tolerance near
@@ -470,6 +503,9 @@ class Stepper:
                             kind = "reached" if which[j] > 0 else "left"
                             out.events.append({"event": f"band_{kind}_{wall}_wall", "t": te})
                             log.info("band edge %s the %s wall at t = %.6g", kind, wall, te)
+                    if len(which) > 3 and which[3] != 0:
+                        emit(te, y, yp)  # the last state inside the model, kept
+                        raise self._law_failure(te, y)
                     if which[2] != 0:
                         out.static_yield = self._static_yield(te, y)
                         emit(te, y, yp)

@@ -3,15 +3,17 @@
 IDA solves F(t, y, ẏ) = 0 (`tegap.gap.residual`). Its Newton systems are solved with the analytic
 Jacobian in LAPACK band storage (`tegap.gap.newton`: one `dgbtrf` per Jacobian, entered through IDA's
 GMRES as an exact preconditioner, since scikit-sundae would hand a banded `jacfn` a dense N × N
-array). A mobile ρ₂ has no analytic Jacobian: IDA's banded direct solver with its own difference
-quotients then (`linsolver='band'`, MODEL.md §6). Consistent initial values come from IDACalcIC (`calc_initcond='yp0'`:
+array). A mobile ρ₂ has no analytic Jacobian: tegap's own banded difference quotients then, ∂F/∂y
+and ∂F/∂ẏ apart, through the same GMRES (`tegap.gap.fd_newton`). Consistent initial values come from IDACalcIC (`calc_initcond='yp0'`:
 algebraic y and differential ẏ). Output times are reached by IDA's interpolation (`tstop` = leg end,
 never by shortening steps); every leg restarts the integrator at a drive jump.
 
 Events (root functions, evaluated once per step and during root finding):
   0, 1  band edge at the lower / upper wall: γ̇_wall² − ¼ max γ̇² changes sign (recorded); +0 while
         max|γ̇| is below `no_flow_rate` (no flow: round-off has no band edges);
-  2     static yield of the quartic energy, Eq. (18): min (1 − s/s_Y) reaches 0 (terminal).
+  2     static yield of the quartic energy, Eq. (18): min (1 − s/s_Y) reaches 0 (terminal);
+  3     (a mobile ρ₂ whose K or λ law has a zero, `tegap.gap.density.law_zeros`) ρ₂ reaches it: the run
+        fails there, outside the model (terminal).
 """
 
 from __future__ import annotations
@@ -25,15 +27,14 @@ from sksundae.ida import IDA
 
 from tegap import interrupt
 from tegap.errors import RunFailure
-from tegap.gap import density
+from tegap.gap import density, failure_text
 from tegap.gap.fd_newton import BandDifferenceNewton
 from tegap.gap.initial import yield_point
 from tegap.gap.newton import BandNewton
 from tegap.gap.problem import GapProblem, no_flow_rate
-from tegap.gap.residual import FieldError, Residual, point_fields
+from tegap.gap.residual import FieldError, Residual
 from tegap.gap.theta_watch import ThetaWatch
 from tegap.gap.tolerances import atol_vector, velocity_scale
-from tegap.model import strain
 
 log = logging.getLogger(__name__)
 
@@ -244,53 +245,9 @@ class Stepper:
         failure.extra = self.theta.failure_extra()
         return failure
 
-    def _rotation_hint(self, y) -> str:
-        """`tegap.model.strain.rotation_note` over the quadrature points ("" without co-rotation)."""
-        P = self.P
-        if not P.model.material.corotational or y is None or not np.all(np.isfinite(y)):
-            return ""
-        f = point_fields(P, P.quad, P.scales(P.quad, np.asarray(y, dtype=float)), y)
-        return strain.rotation_note(f["gd"], f["g"])
-
-    def _density_hint(self, y) -> str:
-        """A mobile ρ₂ = ∂_yQ below 0 at the failing state ("" otherwise): QA 14a cases3/040, a
-        uniform ρ₂ = 1.08 under a rate ramp demixed within 0.014 s to ρ₂ = −0.63 at γ̇ = 1160, and
-        IDA said only that its convergence tests failed, naming T_m."""
-        P = self.P
-        if not P.mobile or y is None or not np.all(np.isfinite(y)):
-            return ""
-        rho2 = P.quad.dQ @ np.asarray(y, dtype=float)
-        i = int(np.argmin(rho2))
-        if not rho2[i] < 0.0:
-            return ""
-        return (
-            f"; the structure density ρ₂ = ∂_yQ is {rho2[i]:.3g} at y = {P.quad.y[i]:.4g} (< 0, "
-            "outside the model): the mobile ρ₂ demixed faster than the steps could follow"
-        )
-
     def _law_failure(self, t: float, y: np.ndarray) -> RunFailure:
-        """A mobile ρ₂ took K(ρ₂) or λ(ρ₂) to 0 (kind `outside_model`). Measured: the S1 density band
-        with K slope 1.8 (zero at ρ₂* = 0.444) and a well at ρ₂ = 0.2 demixed to ρ₂ = 0.14, and
-        without this root ran on to t_end as "ok" with E_el < 0, the elastic dissipation −56 and a
-        negative wall stress at a positive wall velocity."""
-        _, z, y_at, rho2 = density.law_margin(self.P, self._law_zeros, y)
-        name, beyond = {
-            "K": ("the modulus K(ρ₂)", "the elastic energy and its dissipation are negative"),
-            "lambda1": ("the relaxation prefactor λ(ρ₂)", "the relaxation rate 1/τ is negative"),
-        }[z.law]
-        if z.rho2 < 0.0:  # ρ₂ = ∂_yQ < 0 came first (QA 14a cases3/040's runaway demixing)
-            reason = (
-                "the structure density ρ₂ = ∂_yQ went below 0 (outside the model), on to "
-                f"ρ₂ = {rho2:.4g}, where {name} reached 0 ({z.how} ρ₂* = {z.rho2:.4g}): the mobile "
-                "ρ₂ demixed faster than its diffusion could hold it"
-            )
-        else:
-            reason = (
-                f"{name} reached 0 (outside the model: beyond it {beyond}) where the mobile "
-                f"structure density ρ₂ = {rho2:.4g} reached {z.how} ρ₂* = {z.rho2:.4g}; "
-                f"material.density.{z.law} must stay > 0 over the ρ₂ the run reaches (an "
-                "exponential law, or a w0 whose wells lie where the law is positive)"
-            )
+        """A mobile ρ₂ took K(ρ₂) or λ(ρ₂) to 0 (kind `outside_model`, `failure_text.law_zero`)."""
+        reason, y_at = failure_text.law_zero(self.P, self._law_zeros, y)
         failure = RunFailure(reason, t=t, y=y_at, field="rho2", kind="outside_model")
         failure.stats = self.stats_so_far()
         failure.extra = self.theta.failure_extra()
@@ -474,8 +431,10 @@ class Stepper:
                         continue
                     if not res.success:
                         kind = "too_many_steps" if res.status == IDA_TOO_MUCH_WORK else "diverged"
-                        rotation = self._rotation_hint(res.y) if kind == "too_many_steps" else ""
-                        rotation += self._density_hint(res.y)
+                        rotation = (
+                            failure_text.rotation(self.P, res.y) if kind == "too_many_steps" else ""
+                        )
+                        rotation += failure_text.negative_density(self.P, res.y)
                         t_fail = float(res.t)
                         unset = 0.0 < abs(t_fail) < _TINY  # IDA_ILL_INPUT leaves it so (6.9e-310)
                         if unset or not t_ok <= t_fail <= t_end_leg:

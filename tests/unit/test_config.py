@@ -329,3 +329,55 @@ def test_case_is_frozen():
     case = case_from_dict(BASE)
     with pytest.raises(dataclasses.FrozenInstanceError):
         case.material.K = 2.0  # type: ignore[misc]
+
+
+PROTOCOL = {
+    **copy.deepcopy(BASE),
+    "drive": {
+        "control": "rate",
+        "protocol": [{"until": 1.0, "value": 0.5}, {"until": 3.0, "value": -0.5}],
+    },
+}
+
+
+def test_override_sets_a_list_item_by_the_path_messages_use(tmp_path):
+    """QA 16 L2: messages name a protocol segment `drive.protocol[1].until`, and `--set` refused that
+    path as an unknown key 'protocol[1]' ('did you mean protocol?')."""
+    path = tmp_path / "c.yaml"
+    path.write_text(yaml.safe_dump(PROTOCOL))
+    case = load_case(path, ["drive.protocol[1].value=-0.25"])
+    assert [g.value for g in case.drive.protocol] == [0.5, -0.25]
+    case = load_case(path, ["drive.protocol[0]={until: 2.0, ramp_to: 1.0}"])
+    assert (case.drive.protocol[0].until, case.drive.protocol[0].ramp_to) == (2.0, 1.0)
+    with pytest.raises(CaseError, match=r"drive\.protocol\[2\]: no item 2 in a list of 2.*0 … 1"):
+        load_case(path, ["drive.protocol[2].value=1"])
+    with pytest.raises(CaseError, match=r"drive\.value\[0\]: an index \[i\] needs a list here"):
+        load_case(path, ["drive.value[0]=1"])
+    with pytest.raises(CaseError, match=r"drive\.protocol\[1\]\.valu: unknown key.*'value'"):
+        load_case(path, ["drive.protocol[1].valu=1"])
+
+
+def test_a_sweep_over_a_list_item(tmp_path):
+    from tegap.sweep import sweep_points
+
+    case = case_from_dict(PROTOCOL)
+    points = sweep_points(case, PROTOCOL, params=["drive.protocol[1].value=-0.5,-0.4"])
+    assert [p.case().drive.protocol[1].value for p in points] == [-0.5, -0.4]
+
+
+@pytest.mark.parametrize(
+    "path, value, allowed",
+    [
+        ("drive.value", "abc", "allowed: a finite number"),
+        ("drive.value", float("nan"), "allowed: a finite number"),
+        ("initial.eps_e", "abc", "allowed: a finite number, or a profile mapping"),
+        ("gap.elements", "abc", "allowed: a whole number ≥ 1 and ≤ 1e+07"),
+        ("gap.elements", 2.5, "allowed: a whole number ≥ 1 and ≤ 1e+07"),
+    ],
+)
+def test_a_key_without_a_range_still_says_what_is_allowed(path, value, allowed):
+    """QA 16 L1: INTERFACE.md's errors name what is allowed; keys without a range did not
+    (`drive.value: must be a finite number; found nan`)."""
+    with pytest.raises(CaseError) as err:
+        case_from_dict(_with(GAP, path, value), source="case.yaml")
+    assert allowed in str(err.value), str(err.value)

@@ -4,6 +4,7 @@ allowed (and the nearest key on a typo). `--set key.path=value` overrides go thr
 from __future__ import annotations
 
 import dataclasses
+import re
 import types
 import typing
 from pathlib import Path
@@ -49,12 +50,12 @@ def _describe(tp: Any) -> str:
     }.get(tp, str(tp))
 
 
-def _range_text(meta: typing.Mapping[str, Any]) -> str | None:
+def _range_text(meta: typing.Mapping[str, Any], kind: str = "a finite number") -> str | None:
     parts = []
     for key, sym in (("gt", ">"), ("ge", "≥"), ("lt", "<"), ("le", "≤")):
         if meta.get(key) is not None:
             parts.append(f"{sym} {meta[key]:g}")
-    return "a finite number " + " and ".join(parts) if parts else None
+    return f"{kind} " + " and ".join(parts) if parts else None
 
 
 def _number(value: Any, path: str, meta: typing.Mapping[str, Any], integer: bool = False) -> Any:
@@ -66,7 +67,11 @@ def _number(value: Any, path: str, meta: typing.Mapping[str, Any], integer: bool
     kind = "an integer" if integer else "a finite number"
     if not is_finite_number(value):
         raise CaseError(
-            f"must be {kind}", path=path, value=value, has_value=True, allowed=_range_text(meta)
+            f"must be {kind}",
+            path=path,
+            value=value,
+            has_value=True,
+            allowed=_range_text(meta, "a whole number" if integer else kind) or kind,  # QA 16
         )
     if integer:
         if float(value) != int(value):
@@ -75,7 +80,7 @@ def _number(value: Any, path: str, meta: typing.Mapping[str, Any], integer: bool
                 path=path,
                 value=value,
                 has_value=True,
-                allowed="a whole number" + (_range_text(meta) or "a finite number")[15:],
+                allowed=_range_text(meta, "a whole number") or "a whole number",
             )
         value = int(value)
     else:
@@ -110,7 +115,16 @@ def convert(tp: Any, value: Any, path: str, meta: typing.Mapping[str, Any] | Non
         if isinstance(value, dict):
             dc = [a for a in args if dataclasses.is_dataclass(a)]
             return build(dc[0], value, path)
-        return convert(float, value, path, meta)
+        try:
+            return convert(float, value, path, meta)
+        except CaseError as exc:  # say the mapping is allowed too (QA 16: initial.eps_e)
+            dc = [a.__name__ for a in args if dataclasses.is_dataclass(a)]
+            if not dc:
+                raise
+            allowed = f"{exc.allowed}, or a {dc[0].lower()} mapping"
+            raise CaseError(
+                exc.reason, path=path, value=value, has_value=True, allowed=allowed
+            ) from None
     if tp is float:
         return _number(value, path, meta)
     if tp is int:
@@ -309,27 +323,72 @@ def parse_override(text: str) -> tuple[str, Any]:
     return key, value
 
 
+_INDEXED = re.compile(r"^(?P<key>[^\[\]]+)\[(?P<index>-?\d+)\]$")
+
+
+def _path_steps(parts: list[str]) -> list[tuple[str, int | None]]:
+    """'protocol[1]' → ('protocol', 1): the indexed form the error messages name a list item by
+    (`drive.protocol[1].until`), so a path copied from a message can be set (QA 16)."""
+    steps = []
+    for part in parts:
+        m = _INDEXED.match(part)
+        steps.append((m["key"], int(m["index"])) if m else (part, None))
+    return steps
+
+
+def _list_item(items: Any, index: int, path: str) -> Any:
+    if not isinstance(items, list):
+        raise CaseError(
+            "an index [i] needs a list here",
+            path=path,
+            value=items,
+            has_value=items is not None,
+            allowed="a list",
+        )
+    if not 0 <= index < len(items):
+        raise CaseError(
+            f"no item {index} in a list of {len(items)} (indices from 0)",
+            path=path,
+            allowed=f"0 … {len(items) - 1}" if items else "none (the list is empty)",
+        )
+    return items
+
+
 def apply_override(raw: dict, key: str, value: Any) -> None:
     """Set raw[key.path] = value, creating mappings on the way; a non-mapping on the way is an error.
+    A list item is named as in the error messages, `drive.protocol[1].value` (indices from 0).
     Below `sweep` the rest of the path is one key (a sweep's keys are key paths themselves):
     `sweep.drive.value=[1, 2]` sets raw["sweep"]["drive.value"]."""
     parts = key.split(".")
     if parts[0] == "sweep" and len(parts) > 2 and parts[1] != "zip":
         parts = ["sweep", ".".join(parts[1:])]
+    steps = _path_steps(parts) if parts[0] != "sweep" else [(p, None) for p in parts]
     node = raw
-    for i, part in enumerate(parts[:-1]):
-        nxt = node.get(part)
-        if nxt is None:
-            nxt = node[part] = {}
+    done = []
+    for i, (part, index) in enumerate(steps):
+        last = i == len(steps) - 1
+        done.append(part if index is None else f"{part}[{index}]")
+        if index is not None:
+            items = _list_item(node.get(part), index, ".".join(done))
+            if last:
+                items[index] = value
+                return
+            nxt = items[index]
+        elif last:
+            node[part] = value
+            return
+        else:
+            nxt = node.get(part)
+            if nxt is None:
+                nxt = node[part] = {}
         if not isinstance(nxt, dict):
             raise CaseError(
                 "cannot set a key below a value that is not a mapping",
-                path=".".join(parts[: i + 1]),
+                path=".".join(done),
                 value=nxt,
                 has_value=True,
             )
         node = nxt
-    node[parts[-1]] = value
 
 
 # libyaml's parser when PyYAML was built with it: the pure-Python one took 3 min (profiled) to parse a

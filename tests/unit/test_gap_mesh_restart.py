@@ -22,6 +22,19 @@ def test_mesh_nodes_sorted_with_jumps_and_refinement():
     assert np.all(m.mesh.t[1] == m.mesh.t[0] + 1)  # elements numbered left to right
 
 
+def test_overlapping_refine_windows_take_the_largest_factor():
+    """QA 16 L3: windows were applied one after another, so where factors 2 (on [0.4, 0.6]) and 3 (on
+    [0.5, 0.7]) overlap the element was split 6 times (10 → 18 elements). By the midpoint rule the
+    base elements at 0.45 (factor 2), 0.55 (both: 3) and 0.65 (3) split, the other 7 stay."""
+    windows = (Refine(y=0.5, width=0.2, factor=2), Refine(y=0.6, width=0.2, factor=3))
+    h = build_mesh(1.0, 10, refine=windows).h
+    assert h.size == 7 + 2 + 3 + 3
+    assert np.allclose(np.sort(h), np.sort([0.1] * 7 + [0.05] * 2 + [0.1 / 3] * 6))
+    assert np.allclose(
+        build_mesh(1.0, 10, refine=windows[::-1]).nodes, build_mesh(1.0, 10, refine=windows).nodes
+    )
+
+
 def _case(**kw):
     raw = {
         "name": "plumbing",

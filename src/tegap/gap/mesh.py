@@ -1,7 +1,7 @@
 """The 1D gap mesh [0, L] as an immutable value (MODEL.md §5).
 
 Nodes: uniform or geometrically graded (`grading` = last/first element size), elements inside each
-`refine` window split `factor` times, and nodes inserted at material jumps (a nearby node is moved onto
+`refine` window split `factor` times (the largest factor where windows overlap), and nodes inserted at material jumps (a nearby node is moved onto
 the jump instead when it would leave a sliver). Nodes stay sorted, so `MeshLine(nodes)` numbers elements
 left to right (MODEL.md §6: refining a MeshLine appends nodes unsorted).
 """
@@ -52,20 +52,20 @@ def base_nodes(L: float, elements: int, grading: float = 1.0) -> np.ndarray:
 
 
 def refine_nodes(nodes: np.ndarray, windows: Iterable) -> np.ndarray:
-    """Split every element whose midpoint lies in [y − width/2, y + width/2] into `factor` pieces."""
+    """Split every element whose midpoint lies in [y − width/2, y + width/2] (`width` the window's full
+    width, centred on `y`) into `factor` equal pieces; where windows overlap the largest factor wins.
+    (QA 16: windows were applied one after another, so an overlap of factors 2 and 3 was split 6 times.)
+    The element size jumps at a window's edge by its factor: `gap.grading` grades smoothly."""
+    nodes = np.asarray(nodes, dtype=float)
+    mid = 0.5 * (nodes[1:] + nodes[:-1])
+    factor = np.ones(mid.size, dtype=int)
     for w in windows:
-        if w.factor <= 1:
-            continue
-        mid = 0.5 * (nodes[1:] + nodes[:-1])
-        sel = np.abs(mid - w.y) <= 0.5 * w.width
-        extra = [
-            a + (b - a) * np.arange(1, w.factor) / w.factor
-            for a, b, s in zip(nodes[:-1], nodes[1:], sel)
-            if s
-        ]
-        if extra:
-            nodes = np.sort(np.concatenate([nodes, *extra]))
-    return nodes
+        inside = np.abs(mid - w.y) <= 0.5 * w.width
+        factor[inside] = np.maximum(factor[inside], int(w.factor))
+    extra = [
+        a + (b - a) * np.arange(1, k) / k for a, b, k in zip(nodes[:-1], nodes[1:], factor) if k > 1
+    ]
+    return np.sort(np.concatenate([nodes, *extra])) if extra else nodes
 
 
 def insert_jumps(nodes: np.ndarray, positions: Iterable[float]) -> np.ndarray:

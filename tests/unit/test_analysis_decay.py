@@ -81,3 +81,39 @@ def test_non_decaying_profile_raises():
         decay_length(fr, side="upper", interface=2.0)
     with pytest.raises(AnalysisError):
         decay_length(Frame(t=0.0, scalars={}, y_nodes=y, point_data={"T_m": np.ones(101)}))
+
+
+@pytest.mark.parametrize("wall", ["lower", "upper"])
+def test_a_decay_from_a_wall_source(wall):
+    """QA 16 L4: a decay from a wall T_m source (meso.wall_T_m into a resting gap) measured from the
+    wall: `interface: 0` (or L) was refused by the case check although the fit works there."""
+    from tegap.config import case_from_dict
+    from tegap.errors import CaseError
+
+    L, ell = 10.0, 1.7
+    y = np.linspace(0.0, L, 201)
+    s = y if wall == "lower" else L - y
+    fr = Frame(t=0.0, scalars={}, y_nodes=y, point_data={"T_m": 0.6 * np.exp(-s / ell)})
+    y_i = 0.0 if wall == "lower" else L
+    res = decay_length(fr, window=(1.0, 5.0), interface=y_i)
+    assert res["length"] == pytest.approx(ell, rel=1e-10)
+    assert res["side"] == ("upper" if wall == "lower" else "lower")
+    raw = {
+        "name": "wall-decay",
+        "material": {
+            "K": 1.0,
+            "eta": 0.1,
+            "relaxation": {"law": "power", "n": 1.0, "lambda": 5.0},
+            "meso": {"r_m": 0.8, "D": 1.8, "wall_T_m": {wall: 0.6}},
+        },
+        "gap": {"L": L, "elements": 20},
+        "drive": {"control": "rate", "value": 0.0},
+        "time": {"t_end": 1.0},
+        "analysis": {"decay_length": {"interface": y_i, "window": [1.0, 5.0]}},
+    }
+    assert case_from_dict(raw).analysis.decay_length.interface == y_i
+    raw["analysis"]["decay_length"]["side"] = wall  # out of the gap
+    with pytest.raises(
+        CaseError, match=rf"analysis\.decay_length\.side: an interface on the {wall}"
+    ):
+        case_from_dict(raw)

@@ -414,13 +414,24 @@ def _check_analysis_needs(case: s.Case) -> None:
     dl = an.decay_length
     if dl is None or case.gap is None:
         return
-    if dl.interface is not None and not 0.0 < dl.interface < case.gap.L:
+    # an interface on a wall is a decay from a wall source (meso.wall_T_m into a resting gap: QA 16
+    # L4, refused before although the analysis measures it), into the gap
+    if dl.interface is not None and not 0.0 <= dl.interface <= case.gap.L:
         raise CaseError(
-            "the interface must lie inside the gap",
+            "the interface must lie in the gap (on a wall: the decay from a wall source)",
             path="analysis.decay_length.interface",
             value=dl.interface,
             has_value=True,
-            allowed=f"0 < interface < L = {case.gap.L:g}",
+            allowed=f"0 ≤ interface ≤ L = {case.gap.L:g}",
+        )
+    outward = {0.0: "lower", float(case.gap.L): "upper"}.get(dl.interface)
+    if outward is not None and dl.side == outward:
+        raise CaseError(
+            f"an interface on the {outward} wall has no {outward} side: the decay runs into the gap",
+            path="analysis.decay_length.side",
+            value=dl.side,
+            has_value=True,
+            allowed=f"{'upper' if outward == 'lower' else 'lower'} or auto",
         )
     if dl.window is None:
         return

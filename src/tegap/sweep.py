@@ -23,7 +23,7 @@ import yaml
 
 from tegap import interrupt
 from tegap.config import Case, case_from_dict, dump_case
-from tegap.config.load import apply_override
+from tegap.config.overrides import apply_override
 from tegap.errors import CaseError
 from tegap.results import SWEEP_RESULT_SECTIONS
 
@@ -98,7 +98,7 @@ def sweep_points(
 ) -> list[SweepPoint]:
     """All points of the sweep in `case.sweep` plus `--param` values; every point is validated now, so a
     bad value exits with code 2 before anything runs."""
-    from tegap.config.load import parse_override
+    from tegap.config.overrides import parse_override
 
     swept: list[tuple[str, tuple[Any, ...]]] = []
     if case.sweep is not None:

@@ -210,7 +210,7 @@ def test_p1_without_diffusion_keeps_theta_nonnegative(tmp_path):
 
 
 def test_set_below_sweep_takes_the_rest_as_one_key_path():
-    from tegap.config.load import apply_override
+    from tegap.config.overrides import apply_override
 
     raw = copy.deepcopy(BASE)
     apply_override(raw, "sweep.drive.value", [1, 2])

@@ -124,3 +124,37 @@ def test_a_law_zero_the_run_never_reaches_changes_nothing():
     )
     final, _ = run_problem(build_problem(case_from_dict(raw)), Recorder())
     assert final.final["t"] == pytest.approx(BAND["time"]["t_end"])
+
+
+def test_a_resume_from_the_stop_stops_there_again(tmp_path):
+    """QA 17 F1: the checkpoint is the state at the root, where IDA finds no root again, so
+    `--resume` ran on through K < 0 (factor −0.028 in the kept frames) to a second stop at t = 3.608."""
+    case = tmp_path / "kzero.json"
+    raw = copy.deepcopy(BAND)
+    raw["output"]["times"] = {"count": 20}  # a checkpoint every 1.0
+    case.write_text(json.dumps(raw))
+    out = tmp_path / "out"
+    assert main(["run", str(case), "--out", str(out), "--quiet"]) == 3
+    first = json.loads((out / "summary.json").read_text())["failure"]
+    assert main(["run", str(case), "--out", str(out), "--quiet", "--resume"]) == 3
+    again = json.loads((out / "summary.json").read_text())["failure"]
+    assert again["kind"] == "outside_model" and again["t"] == pytest.approx(first["t"])
+    rows = np.genfromtxt(out / "history.csv", delimiter=",", names=True)
+    assert rows["t"][-1] == pytest.approx(first["t"]) and np.all(rows["E_el"] >= 0.0)
+
+
+def test_at_p2_the_stop_holds_at_the_element_ends(tmp_path):
+    """QA 17 F7: at P2 ρ₂ is linear in an element and the root read it at the Gauss points only, so
+    the kept frame had ρ₂ = 0.44276 at the wall, below ρ₂* = 0.4444 (K factor −0.003)."""
+    import meshio
+
+    raw = copy.deepcopy(BAND)
+    raw["gap"]["order"] = 2
+    raw["output"]["vtu"] = True
+    case = tmp_path / "kzero2.json"
+    case.write_text(json.dumps(raw))
+    out = tmp_path / "out"
+    assert main(["run", str(case), "--out", str(out), "--quiet"]) == 3
+    last = sorted(out.glob("profiles_*.vtu"))[-1]
+    rho2 = meshio.read(last).point_data["rho2"]
+    assert rho2.min() >= (1.0 - 1.0 / 1.8) - 1e-9

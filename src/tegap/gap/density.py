@@ -273,17 +273,23 @@ def law_zeros(D) -> tuple[LawZero, ...]:
     return tuple(out)
 
 
+AT_ZERO = 1e-9  # a margin (in ρ₂, relative to max(1, |ρ₂*|)) this small is at the zero already
+
+
 def law_margin(P, zeros: tuple[LawZero, ...], y: np.ndarray) -> tuple[float, LawZero, float, float]:
-    """How far the current ρ₂ = ∂_yQ (at the main quadrature points) is from the nearest of `zeros`
-    (> 0 inside the model), that zero, and the point's y and ρ₂."""
-    rho2 = P.quad.dQ @ y
+    """How far the current ρ₂ = ∂_yQ is from the nearest of `zeros` (> 0 inside the model), that
+    zero, and the point's y and ρ₂. ρ₂ is read at the quadrature points and at every element's two
+    ends (from inside): at P2 ρ₂ is linear in an element, so its extremes sit at the ends, and the
+    Gauss points alone let a frame show K < 0 at the wall (QA 17 F7: factor −0.003)."""
+    rho2 = np.concatenate([P.quad.dQ @ y, P.ends.dQ @ y])
+    where = np.concatenate([P.quad.y, P.ends.y])
     lo, hi = int(np.argmin(rho2)), int(np.argmax(rho2))
     best = None
     for z in zeros:
         i = lo if z.side == "below" else hi
         gap = rho2[i] - z.rho2 if z.side == "below" else z.rho2 - rho2[i]
         if best is None or gap < best[0]:
-            best = (float(gap), z, float(P.quad.y[i]), float(rho2[i]))
+            best = (float(gap), z, float(where[i]), float(rho2[i]))
     return best
 
 

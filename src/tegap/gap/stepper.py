@@ -245,6 +245,16 @@ class Stepper:
         failure.extra = self.theta.failure_extra()
         return failure
 
+    def _check_inside(self, t: float, y: np.ndarray) -> None:
+        """A start (or a `--resume` from a checkpoint) at or past a density law's zero fails at once:
+        IDA finds no root at the initial point, so the run went on through K < 0 (QA 17 F1: a resume
+        after the stop at t = 1.097 ran with K factor −0.028 and stopped again at t = 3.608)."""
+        if not self._law_zeros:
+            return
+        margin, z, _, _ = density.law_margin(self.P, self._law_zeros, y)
+        if margin <= density.AT_ZERO * max(1.0, abs(z.rho2)):
+            raise self._law_failure(t, y)
+
     def _law_failure(self, t: float, y: np.ndarray) -> RunFailure:
         """A mobile ρ₂ took K(ρ₂) or λ(ρ₂) to 0 (kind `outside_model`, `failure_text.law_zero`)."""
         reason, y_at = failure_text.law_zero(self.P, self._law_zeros, y)
@@ -387,6 +397,8 @@ class Stepper:
                 y[gl["work"]] += jump  # impulsive work of a velocity jump (ρ > 0, rate control)
                 y[gl["work_abs"]] += abs(jump)
             y, yp = self._consistent(t0, y, yp)
+            if k == 0:
+                self._check_inside(t0, y)
             if (first and k == 0) or (k > 0 and is_out(t0)):
                 self._check_theta(t0, y)
                 emit(t0, y, yp)

@@ -61,14 +61,36 @@ class SweepResult:
         return all(r.get("status") == "ok" for r in self.rows)
 
 
+def _split_values(rhs: str) -> list[str]:
+    """Split at the commas outside brackets, braces and quotes: `[0.02, 0.03],[0.04, 0.05]` is two
+    lists, `{until: 5, value: 1},{until: 5, value: 2}` two mappings (QA 17 F2: splitting at every
+    comma made YAML fail on '[0.02' as an internal error, exit 1)."""
+    parts, depth, quote, start = [], 0, "", 0
+    for i, ch in enumerate(rhs):
+        if quote:
+            quote = "" if ch == quote else quote
+        elif ch in "'\"":
+            quote = ch
+        elif ch in "[{":
+            depth += 1
+        elif ch in "]}":
+            depth -= 1
+        elif ch == "," and depth == 0:
+            parts.append(rhs[start:i])
+            start = i + 1
+    parts.append(rhs[start:])
+    return [p.strip() for p in parts]
+
+
 def parse_param(text: str) -> tuple[str, tuple[Any, ...]]:
-    """'drive.value=10,20,40' → ('drive.value', (10, 20, 40)); values parsed as YAML scalars."""
+    """'drive.value=10,20,40' → ('drive.value', (10, 20, 40)); each value is YAML (a scalar, or a
+    [list] or {mapping} whose own commas do not split the values)."""
     if "=" not in text:
         raise CaseError(
             "--param must read key.path=v1,v2,...", path="--param", value=text, has_value=True
         )
     key, _, rhs = text.partition("=")
-    parts = [s.strip() for s in rhs.split(",")]
+    parts = _split_values(rhs)
     items = [s for s in parts if s]
     if items and len(items) != len(parts):  # 'K=1,' or 'K=1,,2': a value left out by mistake
         raise CaseError(
@@ -85,7 +107,19 @@ def parse_param(text: str) -> tuple[str, tuple[Any, ...]]:
             value=text,
             has_value=True,
         )
-    return key.strip(), tuple(yaml.safe_load(s) for s in items)
+    values = []
+    for item in items:
+        try:
+            values.append(yaml.safe_load(item))
+        except yaml.YAMLError as exc:
+            raise CaseError(
+                f"cannot parse the value ({exc.__class__.__name__})",
+                path=f"--param {key.strip()}",
+                value=item,
+                has_value=True,
+                allowed="YAML values separated by commas: 1,2 or [1, 2],[3, 4] or {a: 1},{a: 2}",
+            ) from None
+    return key.strip(), tuple(values)
 
 
 def sweep_points(
@@ -111,6 +145,14 @@ def sweep_points(
     # a --param replaces the case's own sweep list of the same key (it used to multiply with it:
     # --param drive.value=30,50,70,90 on shear-band-width.yaml ran 40 points, each value 10 times)
     keys_given = {k for k, _ in given}
+    if len(keys_given) < len(given):  # QA 17 F4: the points repeated, all at the last list's values
+        twice = sorted({k for k, _ in given if [g for g, _ in given].count(k) > 1})
+        raise CaseError(
+            "--param gives this key more than once",
+            file=source,
+            path=f"--param {twice[0]}",
+            allowed="each key once, with all its values: key=v1,v2,...",
+        )
     swept = [(k, v) for k, v in swept if k not in keys_given] + given
     if not swept:
         raise CaseError("nothing to sweep", file=source)

@@ -138,6 +138,47 @@ def test_param_with_an_empty_value_is_refused(text):
     assert parse_param("drive.value=1, 2") == ("drive.value", (1, 2))
 
 
+def test_param_values_may_be_lists_and_mappings():
+    """QA 17 F2: the values were split at every comma, so a list or a protocol item was an internal
+    error (ParserError, exit 1); a value YAML cannot read is bad input naming the key."""
+    from tegap.errors import CaseError
+    from tegap.sweep import parse_param
+
+    assert parse_param("output.times.list=[0, 1],[0, 2, 4]") == (
+        "output.times.list",
+        ([0, 1], [0, 2, 4]),
+    )
+    key, items = parse_param("drive.protocol[0]={until: 5.0, value: 1.0},{until: 5.0, value: 2}")
+    assert key == "drive.protocol[0]" and [g["value"] for g in items] == [1.0, 2]
+    assert parse_param("name='a,b',c") == ("name", ("a,b", "c"))
+    with pytest.raises(CaseError, match=r"--param material\.eta: cannot parse the value"):
+        parse_param("material.eta=[0.02, 0.03")
+
+
+def test_a_key_given_twice_to_param_is_refused():
+    """QA 17 F4: `--param material.eta=0.02,0.04 --param material.eta=0.03` ran 2 points, both at 0.03."""
+    from tegap.config import case_from_dict
+    from tegap.errors import CaseError
+
+    raw = {
+        "name": "twice",
+        "material": {
+            "K": 1.0,
+            "eta": 0.1,
+            "relaxation": {"law": "constant", "tau": 1.0},
+            "meso": {"r_m": 1.0},
+        },
+        "drive": {"control": "rate", "value": 1.0},
+        "time": {"t_end": 1.0},
+    }
+    with pytest.raises(
+        CaseError, match=r"--param material\.eta: --param gives this key more than once"
+    ):
+        sweep_points(
+            case_from_dict(raw), raw, params=["material.eta=0.02,0.04", "material.eta=0.03"]
+        )
+
+
 def test_points_land_in_the_out_dir_whatever_the_workers_working_directory(tmp_path, monkeypatch):
     """A Dask worker started elsewhere (`dask worker tcp://…` run from another directory) wrote the
     point folders under its own cwd when the out dir was relative; sweep.csv stayed where the user

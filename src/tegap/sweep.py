@@ -218,6 +218,26 @@ def _read_summary(folder: Path) -> dict | None:
         return None
 
 
+def _check_resumable(points: Sequence[SweepPoint], out_dir: Path) -> None:
+    """With --resume, a point whose folder holds a run of another resolved case (other --set values,
+    or a value list that moved) is bad input, as it is for `run --resume`: exit 2 before anything
+    runs (QA 17 F3: such points became 'failed' rows, the sweep exited 3 and the good sweep.csv was
+    overwritten, while the folders kept the other case's results)."""
+    from tegap.run import _changed_keys
+
+    for pt in points:
+        folder = out_dir / pt.folder
+        if not (folder / "case.yaml").exists():
+            continue
+        changed = _changed_keys(folder, pt.case())
+        if changed:
+            raise CaseError(
+                f"--resume: {pt.folder}/ holds a run of a different case than sweep point "
+                f"{pt.index} ({_label(pt)}){changed}; run without --resume, or use another --out",
+                file=str(folder / "case.yaml"),
+            )
+
+
 def _finished(point: SweepPoint, out_dir: Path) -> dict | None:
     """The point's summary if it finished with the same resolved case (for --resume)."""
     from tegap import __version__
@@ -384,6 +404,7 @@ def run_sweep(
         else:
             todo.append(pt)
     if resume:
+        _check_resumable(todo, out)
         log.info("resume: %d of %d points already finished", len(rows), len(points))
     bar = _Bar(len(todo), quiet)
     try:

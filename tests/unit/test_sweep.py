@@ -127,6 +127,37 @@ def test_swept_parameters_read_back_from_a_real_sweep_csv(tmp_path):
     assert (tmp_path / "figures" / "sweep_final.png").exists()
 
 
+def test_resume_of_another_case_is_refused_before_anything_runs(tmp_path):
+    """QA 17 F3: a --resume with other --set values (or a value list that moved the points) made each
+    mismatched point a 'failed' row, exited 3 and overwrote the good sweep.csv; `run --resume` refuses
+    the same thing as bad input."""
+    import copy
+
+    from tegap.errors import CaseError
+
+    small = copy.deepcopy(RAW)
+    small["sweep"] = {"drive.value": [0.1, 0.4]}
+    run_sweep(_points(small), tmp_path, workers=1, quiet=True, plots=False)
+    before = (tmp_path / "sweep.csv").read_text()
+    (tmp_path / "point_001" / "summary.json").unlink()  # interrupted: point 1 left to run
+    other = copy.deepcopy(small)
+    other["material"]["eta"] = 0.02
+    with pytest.raises(
+        CaseError, match=r"point_000/ holds a run of a different case.*material\.eta"
+    ):
+        run_sweep(_points(other), tmp_path, workers=1, resume=True, quiet=True, plots=False)
+    moved = copy.deepcopy(small)
+    moved["sweep"] = {"drive.value": [0.1, 0.2, 0.4]}  # point_001 was 0.4, is now 0.2
+    with pytest.raises(CaseError, match=r"point_001/ holds a run of a different case"):
+        run_sweep(_points(moved), tmp_path, workers=1, resume=True, quiet=True, plots=False)
+    assert (tmp_path / "sweep.csv").read_text() == before
+    assert not (tmp_path / "point_001" / "summary.json").exists()
+    longer = copy.deepcopy(small)
+    longer["sweep"] = {"drive.value": [0.1, 0.4, 0.8]}  # a value added at the end: runs
+    res = run_sweep(_points(longer), tmp_path, workers=1, resume=True, quiet=True, plots=False)
+    assert [r["status"] for r in res.rows] == ["ok", "ok", "ok"]
+
+
 @pytest.mark.parametrize("text", ["drive.value=1,", "drive.value=1,,2", "drive.value=,1"])
 def test_param_with_an_empty_value_is_refused(text):
     """`--param drive.value=1,` ran one point (the empty value dropped silently)."""

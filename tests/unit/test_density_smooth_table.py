@@ -114,3 +114,34 @@ def test_check_says_how_a_mobile_rho2_reads_a_k_table():
     for key in ("M", "w0"):
         raw["material"]["density"].pop(key)
     assert not any("PCHIP" in n for n in case_notes(case_from_dict(raw)))
+
+
+def test_check_says_a_table_gives_the_modulus_itself():
+    """QA 17 F8: a K table's values are K(ρ₂) (material.K does not scale them, unlike the linear and
+    exponential laws: K = 1 and K = 2 gave byte-identical runs), and check said nothing; a frozen
+    table holds its end values beyond its range, where a mobile K table extends linearly."""
+    from tegap.config.solver_rules import case_notes
+    from tegap.gap.problem import build_problem
+
+    table = {"law": "table", "values": {0.5: 0.6, 1.0: 1.0, 1.5: 1.3}}
+    raw = {
+        "name": "t",
+        "material": {
+            "K": 2.0,
+            "eta": 0.1,
+            "relaxation": {"law": "constant", "tau": 1.0},
+            "meso": {"r_m": 1.0},
+            "density": {"profile": {"type": "uniform", "value": 1.0}, "K": table},
+        },
+        "gap": {"L": 1.0, "elements": 4},
+        "drive": {"control": "rate", "value": 1.0},
+        "time": {"t_end": 1.0},
+    }
+    notes = case_notes(case_from_dict(raw))
+    assert any("a table gives K(ρ₂) itself" in n and "material.K = 2" in n for n in notes), notes
+    assert any("beyond [0.5, 1.5] the end values hold" in n for n in notes), notes
+    # what the note says is what the solver does: K(ρ₂ = 1) = 1.0, not 2·1.0
+    P = build_problem(case_from_dict(raw))
+    assert np.allclose(P.model.K * P.sq.K, 1.0)
+    raw["material"]["density"]["K"] = {"law": "linear", "slope": 0.5}
+    assert not any("a table gives" in n for n in case_notes(case_from_dict(raw)))

@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
+from tegap.config import density_notes
 from tegap.config import schema as s
 from tegap.config.profile_values import field_value
 from tegap.config.raw import UNIFORM_GAP_ELEMENTS, UNIFORM_GAP_L
@@ -139,7 +140,8 @@ def case_notes(case: s.Case) -> list[str]:
             "steady state of another drive"
         )
     notes += _tolerance_notes(case)
-    notes += _mobile_density_notes(case)
+    notes += density_notes.mobile(case)
+    notes += density_notes.tables(case)
     notes += _eps_d_notes(case)
     notes += _theta_space_notes(case)
     notes += _local_theta_contrast_notes(case)
@@ -296,44 +298,6 @@ def _eps_d_notes(case: s.Case) -> list[str]:
         "lowers ε (every steady state has ε_d < ½, Eq. (5)); the co-rotational expansion is taken "
         "beyond its range"
     ]
-
-
-def _mobile_density_notes(case: s.Case) -> list[str]:
-    """A linear law p(ρ₂) = p·(1 + slope·(ρ₂ − 1)) is checked > 0 over the initial profile's levels
-        (`checks._check_density_range`); a mobile ρ₂ moves (Onsager diffusion, MODEL.md §2.6), and where its
-        factor's zero ρ₂* = 1 − 1/slope lies at ρ₂ > 0 outside those levels, a run that takes ρ₂ there
-        has K ≤ 0 or λ ≤ 0 (λ tables are clamped and exponentials positive: no zero), and stops there (a root,
-    `tegap.gap.density.law_zeros`). A K table is read
-        as a C¹ cubic for a mobile ρ₂ (`tegap.gap.density.smooth_table_scale`): said, with its linear
-        extension beyond the table."""
-    d = case.material.density
-    if d is None or d.mode != "mobile":
-        return []
-    levels = [v for _, v in s.profile_levels(d.profile)]
-    lo, hi = min(levels), max(levels)
-    out = []
-    for name, law in (("K", d.K), ("lambda1", d.lambda1)):
-        if law.law != "linear" or law.slope == 0.0:
-            continue
-        zero = 1.0 - 1.0 / law.slope
-        if zero > 0.0 and not lo <= zero <= hi:  # (ρ₂ ≥ 0: a zero at 0 is never passed)
-            side = "below" if zero < lo else "above"
-            out.append(
-                f"material.density.{name}: the factor 1 + slope·(ρ₂ − 1) (slope {law.slope:g}) is 0 "
-                f"at ρ₂ = {zero:.4g}, {side} the initial levels [{lo:g}, {hi:g}] but within a mobile "
-                f"ρ₂'s reach: beyond it {name}(ρ₂) ≤ 0, outside the model, and a run that takes ρ₂ "
-                "there stops at it (exit 3)"
-            )
-    if d.K.law == "table":
-        xs = [a for a, _ in d.K.table]
-        out.append(
-            "material.density.K: a mobile ρ₂ reads the table as the monotone C¹ cubic through its "
-            f"points (PCHIP), extended linearly with its end slopes below {min(xs):g} and above "
-            f"{max(xs):g}; μ₂ takes K′(ρ₂), which the piecewise-linear reading of a frozen ρ₂ makes "
-            "jump at every knot (a ρ₂ that reaches one is held there and the run crawls, QA 15); a run "
-            "whose ρ₂ takes the extension to 0 stops there (exit 3)"
-        )
-    return out
 
 
 def held_theta_floor(case: s.Case) -> float:

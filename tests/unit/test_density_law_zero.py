@@ -135,9 +135,13 @@ def test_a_resume_from_the_stop_stops_there_again(tmp_path):
     case.write_text(json.dumps(raw))
     out = tmp_path / "out"
     assert main(["run", str(case), "--out", str(out), "--quiet"]) == 3
-    first = json.loads((out / "summary.json").read_text())["failure"]
+    first_summary = json.loads((out / "summary.json").read_text())
+    first = first_summary["failure"]
     assert main(["run", str(case), "--out", str(out), "--quiet", "--resume"]) == 3
-    again = json.loads((out / "summary.json").read_text())["failure"]
+    again_summary = json.loads((out / "summary.json").read_text())
+    again = again_summary["failure"]
+    # the counters of a resumed failure cover the whole run (QA 17 F6: 230 of 247 steps)
+    assert again_summary["stats"]["steps"] >= first_summary["stats"]["steps"]
     assert again["kind"] == "outside_model" and again["t"] == pytest.approx(first["t"])
     rows = np.genfromtxt(out / "history.csv", delimiter=",", names=True)
     assert rows["t"][-1] == pytest.approx(first["t"]) and np.all(rows["E_el"] >= 0.0)

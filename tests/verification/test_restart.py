@@ -132,6 +132,10 @@ def test_interrupted_run_resumes_to_same_state(tmp_path, reference, sig):
     # the counts and θ's lowest value cover the whole run, not the resumed part only (QA round 5: a
     # resumed P2 run reported 331 of 2350 steps and θ_min of its second half)
     assert summary["stats"]["steps"] >= 0.9 * ref["stats"]["steps"]
+    # … and so do the Newton counters (QA 17 F6: residual_calls, factorizations, jtimes, linear_iters
+    # covered the resumed part only)
+    for key in ("residual_calls", "factorizations", "linear_iters", "jtimes"):
+        assert summary["stats"][key] >= 0.8 * ref["stats"][key], key
     assert summary["theta_min"]["value"] == pytest.approx(
         ref["theta_min"]["value"], rel=1e-3, abs=1e-12
     )

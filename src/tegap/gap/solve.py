@@ -46,11 +46,16 @@ def _legs(case, P: GapProblem, t_start: float | None):
     return t_out, kept
 
 
+COUNTERS = ("steps", "rhs_evals", "jac_evals")  # and the Newton counters (`Stepper.stats_so_far`)
+
+
 def _so_far(prior: dict, counts: dict, theta_min: dict) -> dict:
     """This run's counters and θ's lowest value, plus those of the run before a restart (the
     `so_far` entry of its checkpoint): a resumed run's summary covers the whole run."""
     out = {}
-    for key in ("steps", "rhs_evals", "jac_evals"):
+    for key in (*COUNTERS, *(k for k in counts if k not in COUNTERS)):
+        if key == "theta_min" or (key not in prior and key not in counts):
+            continue
         a, b = prior.get(key), counts.get(key)
         out[key] = b if a is None else (a if b is None else a + b)
     before = prior.get("theta_min") or {}
@@ -123,7 +128,15 @@ def run_problem(
         raise RunFailure("nothing to integrate after the restart time", t=t_start)
     with np.errstate(under="ignore"):
         with captured(log):
-            out = stepper.run(legs, y0, yp0, emit, first=restart is None, t_out=t_out)
+            try:
+                out = stepper.run(legs, y0, yp0, emit, first=restart is None, t_out=t_out)
+            except RunFailure as failure:  # a resumed run's counters cover the whole run (QA 17 F6)
+                if prior:
+                    counts = {k: v for k, v in failure.stats.items() if k != "wall_time_s"}
+                    merged = _so_far(prior, counts, {})
+                    merged.pop("theta_min", None)
+                    failure.stats = {**failure.stats, **merged}
+                raise
         _, wall = R.evaluate(out.t, out.y, out.yp)
         energy = R.budget(out.y)
     V = float(out.y[P.layout.v_upper])
@@ -133,16 +146,15 @@ def run_problem(
         "wall_velocity": V,
         "apparent_rate": V / P.L,
     }
+    newton = {k: v for k, v in out.newton.items() if k != "newton_unknowns"}
     total = _so_far(
         prior,
-        {"steps": out.steps, "rhs_evals": out.nfev, "jac_evals": out.njev},
+        {"steps": out.steps, "rhs_evals": out.nfev, "jac_evals": out.njev, **newton},
         stepper.theta_min_report(),
     )
     stats = {
-        "steps": total["steps"],
-        "rhs_evals": total["rhs_evals"],
-        "jac_evals": total["jac_evals"],
-        **out.newton,
+        **{k: v for k, v in total.items() if k != "theta_min"},
+        "newton_unknowns": out.newton.get("newton_unknowns"),
         "wall_time_s": out.wall_time,
     }
     extra = {

@@ -287,10 +287,21 @@ class Stepper:
         return top > no_flow_rate(self.P)
 
     def stats_so_far(self) -> dict:
-        """The counters of `summary.json` stats up to now (for a run that stops early):
-        steps, residual evaluations, Jacobian evaluations."""
+        """The counters of `summary.json` stats up to now (for a run that stops early, and for the
+        checkpoint's `so_far`): steps, residual and Jacobian evaluations, and the Newton counters."""
         jac = self.newton.stats.jac_evals if self.newton is not None else None
-        return {"steps": self.steps, "rhs_evals": self.R.calls, "jac_evals": jac}
+        out = {"steps": self.steps, "rhs_evals": self.R.calls, "jac_evals": jac}
+        out["residual_calls"] = self.R.calls
+        if self.newton is not None:
+            st = self.newton.stats
+            out.update(
+                factorizations=st.factorizations,
+                linear_iters=st.psolves,
+                solves_skipped=st.solves_skipped,
+                jtimes=st.jtimes,
+                jtimes_deferred=st.jtimes_deferred,
+            )
+        return out
 
     def _restart_with_algebraic_rates(self, t0: float, t1: float, y, yp) -> tuple:
         """Re-initialise IDA at t0 with ẏ of the algebraic unknowns (v for ρ = 0, Dirichlet rows) from

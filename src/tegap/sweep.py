@@ -430,8 +430,13 @@ def run_sweep(
                 pt = futures[fut]
                 try:
                     summary = fut.result()
-                except Exception as exc:  # a worker that died
-                    summary = {"status": "failed", "reason": f"worker failed: {exc}"}
+                except Exception as exc:  # a worker that died, or a future cancelled at Ctrl-C
+                    # whose point had finished: its folder has the summary (QA 17 F5: a Dask sweep
+                    # stopped by SIGTERM listed such a point 'failed … cancelled')
+                    summary = _finished(pt, out) or {
+                        "status": "failed",
+                        "reason": f"worker failed: {exc}",
+                    }
                 rows[pt.index] = _row(pt, summary)
                 write_sweep_csv(out / "sweep.csv", list(rows.values()))
                 bar.tick(_label(pt))

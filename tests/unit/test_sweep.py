@@ -158,6 +158,27 @@ def test_resume_of_another_case_is_refused_before_anything_runs(tmp_path):
     assert [r["status"] for r in res.rows] == ["ok", "ok", "ok"]
 
 
+def test_a_cancelled_future_of_a_finished_point_keeps_its_result(tmp_path, monkeypatch):
+    """QA 17 F5: a Dask sweep stopped by SIGTERM cancels its futures; a point that had written its ok
+    summary was listed 'failed … cancelled' in sweep.csv. Emulated: every point runs, then its future
+    reports a cancellation."""
+    import concurrent.futures as cf
+
+    from tegap import sweep
+
+    def submit(fn, *args):
+        fn(*args)
+        fut = cf.Future()
+        fut.set_exception(cf.CancelledError("cancelled for reason: unknown"))
+        return fut
+
+    monkeypatch.setattr(sweep, "_executor", lambda *a, **k: (submit, lambda: None, "local"))
+    pts = _points()[:2]
+    res = run_sweep(pts, tmp_path, workers=2, quiet=True, plots=False)
+    assert [r["status"] for r in res.rows] == ["ok", "ok"]
+    assert [r["status"] for r in _read(tmp_path / "sweep.csv")] == ["ok", "ok"]
+
+
 @pytest.mark.parametrize("text", ["drive.value=1,", "drive.value=1,,2", "drive.value=,1"])
 def test_param_with_an_empty_value_is_refused(text):
     """`--param drive.value=1,` ran one point (the empty value dropped silently)."""

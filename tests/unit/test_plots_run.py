@@ -310,3 +310,37 @@ def test_sweep_axis_labels_carry_the_units_of_what_they_show():
     assert "dimensionless" in _ylabel("energy.residual")  # relative
     assert "dimensionless" in _ylabel("analysis.band_width.threshold")  # a fraction of max γ̇
     assert _ylabel("analysis.band_width.n_bands") == "n_bands (count)"
+
+
+def test_density_runs_show_rho2_and_maps_end_at_the_record(tmp_path, monkeypatch):
+    """QA 17 F9: a density run's figures never showed ρ₂ (or μ₂), and the space–time maps drew each
+    frame as a band centred on its time: frames at 0, 1.097 and 3.608 gave an axis −0.5 … 4.9."""
+    from tegap.plots import gap as gap_plots
+
+    figs = []
+    monkeypatch.setattr(gap_plots, "save", lambda fig, out: figs.append(fig) or out)
+    times = (0.0, 1.097, 3.608)
+    frames = []
+    for t in times:
+        f = band_frame(t)
+        y = f.y_nodes
+        f.point_data["rho2"] = 1.0 + 0.2 * np.tanh(y - 5.0 - 0.1 * t)
+        f.point_data["mu2"] = 0.01 * y
+        frames.append(f)
+    gap_plots.plot_profiles(frames, None, "d", tmp_path / "p.png")
+    labels = [ax.get_ylabel() for ax in figs[0].axes]
+    assert any("ρ₂" in s for s in labels) and any("μ₂" in s for s in labels), labels
+    gap_plots.plot_space_time(frames, None, "d", tmp_path / "s.png")
+    maps = [ax for ax in figs[1].axes if ax.get_title().endswith("(y, t)")]
+    assert [ax.get_title() for ax in maps] == ["γ̇(y, t)", "T_m(y, t)", "ρ₂(y, t)"]
+    for ax in maps:
+        assert ax.get_ylim() == pytest.approx((0.0, 3.608)) and ax.get_xlim() == pytest.approx(
+            (0, 10)
+        )
+    # a run without a structure density keeps its two maps and four profiles
+    figs.clear()
+    plain = [band_frame(t) for t in times]
+    gap_plots.plot_profiles(plain, None, "d", tmp_path / "p.png")
+    gap_plots.plot_space_time(plain, None, "d", tmp_path / "s.png")
+    assert len([a for a in figs[0].axes if a.get_ylabel() and a.get_label() != "<colorbar>"]) == 4
+    assert len([a for a in figs[1].axes if a.get_title().endswith("(y, t)")]) == 2

@@ -39,6 +39,7 @@ LABELS = {
     "T_m": f"meso-temperature T_m {RATE}",
     "theta": "θ = T_m² (1/time²)",
     "rho2": f"structure density ρ₂ {UNITLESS}",
+    "mu2": f"chemical potential μ₂ {STRESS}",
     "dissipation": "dissipation rate (stress/time)",
     "wall_stress": f"wall stress Σ {STRESS}",
     "wall_velocity": "wall velocity V (length/time)",

@@ -19,9 +19,34 @@ from tegap.results import Frame
 log = logging.getLogger(__name__)
 
 PROFILE_FIELDS = ("v", "gamma_dot", "T_m", "eps_e")
+DENSITY_FIELDS = ("rho2", "mu2")  # added where ρ₂ varies (a mobile or frozen structure density)
 MAP_FIELDS = ("gamma_dot", "T_m")
 MAX_PROFILES = 7
-SYMBOLS = {"gamma_dot": "γ̇", "T_m": "T_m", "theta": "θ", "eps_e": "εₑ", "v": "v"}
+SYMBOLS = {"gamma_dot": "γ̇", "T_m": "T_m", "theta": "θ", "eps_e": "εₑ", "v": "v", "rho2": "ρ₂"}
+
+
+def _has_density(frames: Sequence[Frame]) -> bool:
+    """ρ₂ in the frames and not uniform in some frame (QA 17 F9: a density run's figures never
+    showed ρ₂, the field the case is about)."""
+    for f in frames:
+        prof = f.profile("rho2")
+        if prof is not None:
+            r = np.asarray(prof[1], dtype=float)
+            r = r[np.isfinite(r)]
+            if r.size and r.max() - r.min() > 1e-12 * max(abs(r.max()), 1e-300):
+                return True
+    return False
+
+
+def _edges(x: np.ndarray) -> np.ndarray:
+    """Cell edges for pcolormesh: midway between the samples, the first and last at the samples
+    (with shading='nearest' the first and last cells reached half a spacing beyond the record, so
+    frames at 0, 1.1 and 3.6 drew an axis from −0.5 to 4.9: QA 17 F9)."""
+    x = np.asarray(x, dtype=float)
+    if x.size == 1:
+        half = 0.5 * max(abs(float(x[0])), 1.0)
+        return np.array([x[0] - half, x[0] + half])
+    return np.concatenate([x[:1], 0.5 * (x[1:] + x[:-1]), x[-1:]])
 
 
 def pick_frames(frames: Sequence[Frame], n: int = MAX_PROFILES) -> list[Frame]:
@@ -45,15 +70,22 @@ def _field(f: Frame, name: str) -> tuple[np.ndarray, np.ndarray] | None:
 def plot_profiles(
     frames: Sequence[Frame], case: Mapping[str, Any] | None, name: str, out: Path
 ) -> Path:
-    """v, γ̇, T_m, εₑ across the gap at several output times (colour = time)."""
+    """v, γ̇, T_m, εₑ (and ρ₂, μ₂ where ρ₂ varies) across the gap at several output times (colour =
+    time)."""
     chosen = pick_frames(frames)
-    fig, axes = new_figure(2, 2, size=(11.0, 8.0))
+    fields = PROFILE_FIELDS
+    if _has_density(frames):  # μ₂ only where ρ₂ is mobile (the frames carry it)
+        fields += tuple(d for d in DENSITY_FIELDS if chosen[0].profile(d) is not None)
+    rows = (len(fields) + 1) // 2
+    fig, axes = new_figure(rows, 2, size=(11.0, 4.0 * rows))
+    for ax in axes.ravel()[len(fields) :]:
+        ax.set_axis_off()
     cmap = colormaps["viridis"]
     times = np.array([f.t for f in chosen])
     norm = Normalize(
         vmin=times.min(), vmax=times.max() if times.max() > times.min() else times.min() + 1
     )
-    for ax, fld in zip(axes.ravel(), PROFILE_FIELDS):
+    for ax, fld in zip(axes.ravel(), fields):
         drawn = False
         for f in chosen:
             prof = _field(f, fld)
@@ -99,9 +131,11 @@ def _space_time(
 def plot_space_time(
     frames: Sequence[Frame], case: Mapping[str, Any] | None, name: str, out: Path
 ) -> Path:
-    """pcolormesh maps of γ̇(y, t) and T_m(y, t) (log colour scale when positive over decades)."""
-    fig, axes = new_figure(1, len(MAP_FIELDS), size=(11.0, 4.8))
-    for ax, fld in zip(axes.ravel(), MAP_FIELDS):
+    """pcolormesh maps of γ̇(y, t) and T_m(y, t), and ρ₂(y, t) where it varies (log colour scale
+    when positive over decades); the axes end at the first and last node and frame."""
+    fields = MAP_FIELDS + (("rho2",) if _has_density(frames) else ())
+    fig, axes = new_figure(1, len(fields), size=(5.5 * len(fields), 4.8))
+    for ax, fld in zip(axes.ravel(), fields):
         st = _space_time(frames, fld)
         if st is None:
             ax.text(0.5, 0.5, f"no {fld} in the frames", ha="center", transform=ax.transAxes)
@@ -115,7 +149,7 @@ def plot_space_time(
             if pos.size and spans_decades(pos, 3.0):
                 norm = LogNorm(vmin=max(pos.min(), zf.max() * 1e-6), vmax=zf.max())
                 z = np.where(z > 0, z, np.nan)
-        mesh = ax.pcolormesh(y, t, z, shading="nearest", cmap="magma", norm=norm)
+        mesh = ax.pcolormesh(_edges(y), _edges(t), z, shading="flat", cmap="magma", norm=norm)
         fig.colorbar(mesh, ax=ax, label=label(fld))
         if t.size > 2 and t[0] >= 0 and spans_decades(t[t > 0], 2.0) and np.all(np.diff(t) > 0):
             ax.set_yscale("symlog", linthresh=float(t[t > 0].min()))

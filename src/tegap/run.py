@@ -261,7 +261,7 @@ def _case_hash(case: Case) -> str:
     return hashlib.sha256(dump_case(case).encode()).hexdigest()[:16]
 
 
-def _changed_keys(out: Path, case: Case, limit: int = 4) -> str:
+def changed_keys(out: Path, case: Case, limit: int = 4) -> str:
     """'; it differs in gap.theta_space: 'continuous' → 'auto', …' between the interrupted run's
     case.yaml and `case` (QA 11c: the refusal named no key), or '' when that file is unreadable."""
     import yaml
@@ -326,7 +326,7 @@ def _gap_restart_kwargs(case: Case, out: Path, resume: bool, before=None) -> dic
         if (ck.meta or {}).get("case_hash") != digest:
             raise CaseError(
                 "the checkpoint belongs to a different case (or other --set values)"
-                + _changed_keys(out, case)
+                + changed_keys(out, case)
                 + "; run without --resume or use another --out",
                 file=str(path),
             )

@@ -223,13 +223,13 @@ def _check_resumable(points: Sequence[SweepPoint], out_dir: Path) -> None:
     or a value list that moved) is bad input, as it is for `run --resume`: exit 2 before anything
     runs (QA 17 F3: such points became 'failed' rows, the sweep exited 3 and the good sweep.csv was
     overwritten, while the folders kept the other case's results)."""
-    from tegap.run import _changed_keys
+    from tegap.run import changed_keys
 
     for pt in points:
         folder = out_dir / pt.folder
         if not (folder / "case.yaml").exists():
             continue
-        changed = _changed_keys(folder, pt.case())
+        changed = changed_keys(folder, pt.case())
         if changed:
             raise CaseError(
                 f"--resume: {pt.folder}/ holds a run of a different case than sweep point "

@@ -209,26 +209,10 @@ def test_param_values_may_be_lists_and_mappings():
 
 def test_a_key_given_twice_to_param_is_refused():
     """QA 17 F4: `--param material.eta=0.02,0.04 --param material.eta=0.03` ran 2 points, both at 0.03."""
-    from tegap.config import case_from_dict
     from tegap.errors import CaseError
 
-    raw = {
-        "name": "twice",
-        "material": {
-            "K": 1.0,
-            "eta": 0.1,
-            "relaxation": {"law": "constant", "tau": 1.0},
-            "meso": {"r_m": 1.0},
-        },
-        "drive": {"control": "rate", "value": 1.0},
-        "time": {"t_end": 1.0},
-    }
-    with pytest.raises(
-        CaseError, match=r"--param material\.eta: --param gives this key more than once"
-    ):
-        sweep_points(
-            case_from_dict(raw), raw, params=["material.eta=0.02,0.04", "material.eta=0.03"]
-        )
+    with pytest.raises(CaseError, match=r"--param material\.eta: --param gives this key more"):
+        _points(params=["material.eta=0.02,0.04", "material.eta=0.03"])
 
 
 def test_points_land_in_the_out_dir_whatever_the_workers_working_directory(tmp_path, monkeypatch):

@@ -162,3 +162,12 @@ def test_at_p2_the_stop_holds_at_the_element_ends(tmp_path):
     last = sorted(out.glob("profiles_*.vtu"))[-1]
     rho2 = meshio.read(last).point_data["rho2"]
     assert rho2.min() >= (1.0 - 1.0 / 1.8) - 1e-9
+
+
+def test_check_notes_a_zero_at_rho2_0():
+    """QA 18 LOW-3: K slope 1 is 0 at ρ₂ = 0; the note assumed a zero at 0 is never passed, but a
+    demixing ρ₂ dips to it and the run stops there (exit 3), without a note from check."""
+    from tegap.config.solver_rules import case_notes
+
+    notes = case_notes(case_from_dict(_with(K={"law": "linear", "slope": 1.0})))
+    assert any("is 0 at ρ₂ = 0," in n and "stops at it" in n for n in notes), notes

@@ -8,7 +8,7 @@ from tegap.config import schema as s
 def mobile(case: s.Case) -> list[str]:
     """A linear law p(ρ₂) = p·(1 + slope·(ρ₂ − 1)) is checked > 0 over the initial profile's levels
     (`checks._check_density_range`); a mobile ρ₂ moves (Onsager diffusion, MODEL.md §2.6), and where
-    its factor's zero ρ₂* = 1 − 1/slope lies at ρ₂ > 0 outside those levels, a run that takes ρ₂
+    its factor's zero ρ₂* = 1 − 1/slope lies at ρ₂ ≥ 0 outside those levels, a run that takes ρ₂
     there has K ≤ 0 or λ ≤ 0 (λ tables are clamped and exponentials positive: no zero), and stops
     there (a root, `tegap.gap.density.law_zeros`). A K table is read as a C¹ cubic for a mobile ρ₂
     (`tegap.gap.density.smooth_table_scale`): said, with its linear extension beyond the table."""
@@ -22,7 +22,7 @@ def mobile(case: s.Case) -> list[str]:
         if law.law != "linear" or law.slope == 0.0:
             continue
         zero = 1.0 - 1.0 / law.slope
-        if zero > 0.0 and not lo <= zero <= hi:  # (ρ₂ ≥ 0: a zero at 0 is never passed)
+        if zero >= 0.0 and not lo <= zero <= hi:  # a zero at 0 too: ρ₂ dips to it (QA 18 LOW-3)
             side = "below" if zero < lo else "above"
             out.append(
                 f"material.density.{name}: the factor 1 + slope·(ρ₂ − 1) (slope {law.slope:g}) is 0 "

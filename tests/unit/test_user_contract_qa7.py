@@ -537,11 +537,14 @@ def test_a_case_refused_by_the_solver_names_its_file_and_leaves_no_run_folder(tm
     assert not out.exists()
 
 
-@pytest.mark.parametrize(("slope", "zero"), [(2.0, "0.5, below"), (-0.5, "3, above"), (1.0, None)])
+@pytest.mark.parametrize(
+    ("slope", "zero"), [(2.0, "0.5, below"), (-0.5, "3, above"), (1.0, "0, below"), (0.5, None)]
+)
 def test_a_linear_density_law_whose_zero_a_mobile_density_can_reach_gets_a_note(slope, zero):
     """K(ρ₂) = K(1 + slope(ρ₂ − 1)) is checked > 0 on the initial profile's levels only; a mobile ρ₂
     moves (the shipped density-band case demixes from [0.7, 1.3]), so a zero at ρ₂* = 1 − 1/slope > 0
-    outside the levels is named (slope 1: the zero is ρ₂ = 0 itself, never passed)."""
+    outside the levels is named; slope 1's zero is ρ₂ = 0 itself, which a demixing ρ₂ dips to and
+    the run stops at (QA 18 LOW-3: it had no note); slope 0.5's zero, ρ₂ = −1, is never reached."""
     from tegap.config import load_case
     from tegap.config.solver_rules import case_notes
 
